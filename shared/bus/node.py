@@ -1,0 +1,203 @@
+"""A service's presence on the bus: publishers, one inbox, liveliness, counters.
+
+Everything a service subscribes to lands, already decoded and validated, in
+one bounded inbox, so the service loop stays boring: take the next message,
+branch on its type, publish. Invalid messages are counted, logged once per
+kind and dropped; so are messages older than ``max_age_s``. When the inbox is
+full the oldest entry is dropped and counted as stale: a control loop wants
+the newest data, not a backlog.
+"""
+
+from __future__ import annotations
+
+import collections
+import logging
+import threading
+import time
+from dataclasses import dataclass, replace
+from typing import TypeVar
+
+import zenoh
+
+from shared.bus.session import BusConfig, open_client_session
+from shared.contract import (
+    Message,
+    ServiceStats,
+    alive_key,
+    check_name,
+    decode,
+    encode,
+    topic_key,
+)
+from shared.errors import ContractError
+
+LOG = logging.getLogger(__name__)
+M = TypeVar("M", bound=Message)
+
+
+class Counters:
+    """Thread-safe named counters (Zenoh callbacks run on Zenoh's threads)."""
+
+    STANDARD = ("received", "published", "dropped_invalid", "dropped_stale")
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._values = dict.fromkeys(self.STANDARD, 0)
+
+    def add(self, name: str, amount: int = 1) -> None:
+        with self._lock:
+            self._values[name] = self._values.get(name, 0) + amount
+
+    def snapshot(self) -> dict[str, int]:
+        with self._lock:
+            return dict(self._values)
+
+
+@dataclass(frozen=True)
+class Received:
+    """One inbox entry: the key it came on and the validated message."""
+
+    key: str
+    message: Message
+
+
+class Publisher:
+    """Publishes one message type, filling ``v``, ``seq``, ``stamp`` and ``origin``."""
+
+    def __init__(self, publisher: zenoh.Publisher, counters: Counters) -> None:
+        self._publisher = publisher
+        self._counters = counters
+        self._seq = 0
+
+    def put(self, message: M, *, origin: float | None = None) -> M:
+        """Stamp and send; ``origin`` defaults to the new stamp (a source message)."""
+        stamp = time.time()
+        stamped = replace(
+            message, seq=self._seq, stamp=stamp, origin=stamp if origin is None else origin
+        )
+        self._publisher.put(encode(stamped))
+        self._seq += 1
+        self._counters.add("published")
+        return stamped
+
+    def undeclare(self) -> None:
+        self._publisher.undeclare()
+
+
+class Node:
+    """Open with ``with Node(service, config) as node:``; closes cleanly on exit."""
+
+    def __init__(self, service: str, config: BusConfig) -> None:
+        self.service = check_name("service", service)
+        self.config = config
+        self.counters = Counters()
+        self.stop = threading.Event()
+        self._inbox: collections.deque[Received] = collections.deque()
+        self._inbox_ready = threading.Condition()
+        self._logged_kinds: set[str] = set()
+        self._session: zenoh.Session | None = None
+        self._declared: list = []
+        self._publishers: list[Publisher] = []
+        self._stats_thread: threading.Thread | None = None
+
+    def __enter__(self) -> Node:
+        self._session = open_client_session(self.config, wait_s=self.config.connect_wait_s)
+        self._declared.append(
+            self._session.liveliness().declare_token(alive_key(self.config.cell, self.service))
+        )
+        stats = self.publisher(ServiceStats, suffix=self.service)
+        self._stats_thread = threading.Thread(
+            target=self._publish_stats, args=(stats,), name=f"{self.service}-stats", daemon=True
+        )
+        self._stats_thread.start()
+        return self
+
+    def __exit__(self, *exc_info: object) -> None:
+        self.close()
+
+    @property
+    def session(self) -> zenoh.Session:
+        if self._session is None:
+            raise RuntimeError("Node is not open; use `with Node(...) as node:`")
+        return self._session
+
+    def key(self, message_type: type[Message], suffix: str | None = None) -> str:
+        return topic_key(self.config.cell, message_type, suffix)
+
+    def publisher(self, message_type: type[Message], suffix: str | None = None) -> Publisher:
+        publisher = Publisher(
+            self.session.declare_publisher(self.key(message_type, suffix)), self.counters
+        )
+        self._publishers.append(publisher)
+        return publisher
+
+    def subscribe(self, message_type: type[Message], suffix: str = "*") -> None:
+        """Deliver validated messages of ``message_type`` into the inbox."""
+        keyexpr = self.key(message_type, suffix) if message_type.TOPIC.endswith("/*") else (
+            self.key(message_type)
+        )
+        self._declared.append(
+            self.session.declare_subscriber(
+                keyexpr, lambda sample: self._on_sample(message_type, sample)
+            )
+        )
+
+    def receive(self, timeout_s: float) -> Received | None:
+        """The oldest inbox entry, waiting at most ``timeout_s``; None on timeout or stop."""
+        deadline = time.monotonic() + timeout_s
+        with self._inbox_ready:
+            while not self._inbox:
+                remaining = deadline - time.monotonic()
+                if remaining <= 0 or self.stop.is_set():
+                    return None
+                self._inbox_ready.wait(min(remaining, 0.1))
+            return self._inbox.popleft()
+
+    def report_invalid(self, kind: str, detail: str) -> None:
+        """Count and log (once per kind) something this service refused."""
+        self.counters.add("dropped_invalid")
+        if kind not in self._logged_kinds:
+            self._logged_kinds.add(kind)
+            LOG.warning("%s: dropped %s (%s); further ones are only counted", self.service, kind, detail)
+
+    def _on_sample(self, message_type: type[Message], sample: zenoh.Sample) -> None:
+        key = str(sample.key_expr)
+        self.counters.add("received")
+        try:
+            message = decode(message_type, sample.payload.to_bytes())
+        except ContractError as error:
+            self.report_invalid(f"invalid {message_type.TOPIC}: {str(error).split(':')[0]}", str(error))
+            return
+        if self.config.max_age_s and time.time() - message.stamp > self.config.max_age_s:
+            self.counters.add("dropped_stale")
+            return
+        with self._inbox_ready:
+            if len(self._inbox) >= self.config.inbox_depth:
+                self._inbox.popleft()
+                self.counters.add("dropped_stale")
+            self._inbox.append(Received(key, message))
+            self._inbox_ready.notify()
+
+    def _publish_stats(self, stats: Publisher) -> None:
+        while not self.stop.wait(self.config.stats_period_s):
+            try:
+                stats.put(ServiceStats(service=self.service, counters=self.counters.snapshot()))
+            except zenoh.ZError:
+                return
+
+    def close(self) -> None:
+        """Undeclare everything and close the session; safe to call twice."""
+        self.stop.set()
+        if self._stats_thread is not None:
+            self._stats_thread.join(timeout=2.0)
+            self._stats_thread = None
+        if self._session is None:
+            return
+        for declared in reversed(self._declared):
+            declared.undeclare()
+        for publisher in self._publishers:
+            publisher.undeclare()
+        self._declared.clear()
+        self._publishers.clear()
+        self._session.close()
+        self._session = None

@@ -1,0 +1,109 @@
+"""Opening Zenoh sessions from ``config/zenoh/*.json5`` plus overrides.
+
+Sessions must be opened in the process that uses them, after any spawn:
+Zenoh sessions do not survive ``fork()``.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import zenoh
+
+from shared.config import REPO_ROOT
+from shared.contract import check_name
+from shared.errors import ConfigError
+
+LOG = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class BusConfig:
+    """How a service reaches the bus and how it treats what arrives."""
+
+    cell: str = "cell0"
+    connect: tuple[str, ...] = ("tcp/127.0.0.1:7447",)
+    zenoh_config: str = "zenoh/service.json5"
+    config_dir: str = str(REPO_ROOT / "config")
+    connect_wait_s: float = 30.0
+    stats_period_s: float = 1.0
+    max_age_s: float = 1.0
+    inbox_depth: int = 64
+
+    def __post_init__(self) -> None:
+        try:
+            check_name("cell", self.cell)
+        except Exception as error:
+            raise ConfigError(str(error)) from None
+        if (
+            self.stats_period_s <= 0
+            or self.max_age_s < 0
+            or self.inbox_depth < 1
+            or self.connect_wait_s < 0
+        ):
+            raise ConfigError(
+                "bus: stats_period_s must be > 0, max_age_s >= 0 (0 disables), "
+                "inbox_depth >= 1, connect_wait_s >= 0"
+            )
+
+    @classmethod
+    def from_tree(cls, tree: dict[str, Any]) -> BusConfig:
+        """Build from the merged configuration tree (``cell`` + ``bus`` section)."""
+        from shared.config import build
+
+        raw = dict(tree.get("bus") or {})
+        raw.setdefault("cell", tree.get("cell", cls.cell))
+        raw.setdefault("config_dir", tree.get("config_dir", cls.config_dir))
+        return build(cls, raw, where="bus")
+
+
+def zenoh_config(file: str | Path, config_dir: str | Path, **overrides: Any) -> zenoh.Config:
+    """Read a json5 Zenoh configuration and apply ``path=value`` overrides (``/`` as ``__``)."""
+    path = Path(file)
+    if not path.is_absolute():
+        path = Path(config_dir) / path
+    if not path.is_file():
+        raise ConfigError(f"Zenoh configuration {path} not found")
+    try:
+        config = zenoh.Config.from_file(str(path))
+        for key, value in overrides.items():
+            config.insert_json5(key.replace("__", "/"), json.dumps(value))
+    except zenoh.ZError as error:
+        raise ConfigError(f"invalid Zenoh configuration {path}: {error}") from None
+    return config
+
+
+def open_client_session(config: BusConfig, *, wait_s: float = 0.0) -> zenoh.Session:
+    """A client session connected to the configured router endpoint(s).
+
+    Services pass ``wait_s`` (``bus.connect_wait_s``) so a cell can start in any
+    order; tools fail at once so a person sees the problem immediately.
+    """
+    for endpoint in config.connect:
+        _check_endpoint(endpoint)
+    deadline = time.monotonic() + wait_s
+    while True:
+        zconfig = zenoh_config(
+            config.zenoh_config, config.config_dir, connect__endpoints=list(config.connect)
+        )
+        try:
+            return zenoh.open(zconfig)
+        except zenoh.ZError as error:
+            if time.monotonic() >= deadline:
+                raise ConfigError(
+                    f"cannot reach the Zenoh router at {', '.join(config.connect)}: "
+                    f"{str(error).split(' at ')[0]}; is `handover run router` running?"
+                ) from None
+            LOG.info("waiting for the router at %s", ", ".join(config.connect))
+            time.sleep(0.5)
+
+
+def _check_endpoint(endpoint: str) -> None:
+    protocol, separator, address = endpoint.partition("/")
+    if not separator or protocol not in {"tcp", "udp", "tls", "quic", "ws", "unixsock-stream"} or not address:
+        raise ConfigError(f"invalid endpoint {endpoint!r}; expected e.g. tcp/127.0.0.1:7447")

@@ -1,0 +1,5 @@
+"""The ``handover`` command line."""
+
+from shared.cli.app import main
+
+__all__ = ["main"]

@@ -1,0 +1,48 @@
+"""The ``handover`` command: one entry point, ``--help`` everywhere.
+
+With ``--json`` a command writes exactly one JSON object to stdout; logs
+always go to stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Callable
+
+from shared.errors import HandoverError
+
+EXIT_ERROR = 2
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from shared.cli import bus_tools, run
+
+    parser = argparse.ArgumentParser(
+        prog="handover",
+        description="Human-like bimanual robot-to-human handovers over Zenoh.",
+    )
+    subparsers = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    run.add_run_command(subparsers)
+    bus_tools.add_commands(subparsers)
+    return parser
+
+
+def guarded(handler: Callable[[argparse.Namespace], int], args: argparse.Namespace) -> int:
+    """Run a command; project errors become one clear line on stderr and exit code 2."""
+    import zenoh
+
+    try:
+        return handler(args)
+    except HandoverError as error:
+        print(f"handover: error: {error}", file=sys.stderr)
+    except zenoh.ZError as error:
+        print(f"handover: zenoh error: {error}", file=sys.stderr)
+    except KeyboardInterrupt:
+        return 130
+    return EXIT_ERROR
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    return guarded(args.handler, args)

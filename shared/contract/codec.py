@@ -1,0 +1,56 @@
+"""msgpack encoding and strict decoding of contract messages.
+
+Decoding untrusted bytes raises only :class:`ContractError`: whatever the
+bytes are, a service can count the message as invalid and carry on.
+"""
+
+from __future__ import annotations
+
+from typing import Any, TypeVar
+
+import msgpack
+
+from shared.contract.keys import message_type_for_key
+from shared.contract.messages import SCHEMA_VERSION, Message
+from shared.errors import ContractError
+
+MAX_MESSAGE_BYTES = 1 << 20
+
+M = TypeVar("M", bound=Message)
+
+
+def encode(message: Message) -> bytes:
+    """msgpack bytes of a (already validated) message."""
+    return msgpack.packb(message.to_wire(), use_bin_type=True)
+
+
+def unpack_map(data: bytes) -> dict[str, Any]:
+    """Unpack bytes that must hold exactly one msgpack map with a supported version."""
+    if not isinstance(data, (bytes, bytearray, memoryview)):
+        raise ContractError(f"payload must be bytes, got {type(data).__name__}")
+    if len(data) > MAX_MESSAGE_BYTES:
+        raise ContractError(f"payload of {len(data)} bytes exceeds {MAX_MESSAGE_BYTES}")
+    try:
+        payload = msgpack.unpackb(
+            bytes(data), raw=False, strict_map_key=True
+        )
+    except Exception as error:  # msgpack raises a wide family of types on garbage
+        raise ContractError(f"payload is not valid msgpack: {error}") from None
+    if not isinstance(payload, dict):
+        raise ContractError(f"payload must be a msgpack map, got {type(payload).__name__}")
+    version = payload.get("v")
+    if version != SCHEMA_VERSION:
+        raise ContractError(
+            f"unsupported schema version {version!r}; this build speaks v{SCHEMA_VERSION}"
+        )
+    return payload
+
+
+def decode(message_type: type[M], data: bytes) -> M:
+    """Decode and validate bytes as ``message_type``."""
+    return message_type.from_wire(unpack_map(data))
+
+
+def decode_for_key(key: str, data: bytes) -> Message:
+    """Decode bytes received on ``key`` as the message type that key carries."""
+    return decode(message_type_for_key(key), data)

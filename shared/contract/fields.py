@@ -1,0 +1,216 @@
+"""Field specifications: how one message field is checked and normalised.
+
+Each spec turns a decoded msgpack value into the canonical Python value
+(tuples of floats, bools, str) or raises :class:`ContractError` naming the
+field and what was expected. Specs are attached to dataclass fields through
+``metadata={"spec": ...}`` so one declaration drives construction, decoding
+and the README's key table.
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import Any
+
+from shared.errors import ContractError
+
+MAX_TEXT_CHARS = 256
+MAX_MAP_ENTRIES = 64
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+class FieldSpec(ABC):
+    """Checks one field of a message and returns its canonical value."""
+
+    @abstractmethod
+    def check(self, name: str, value: Any) -> Any:
+        """Return the canonical form of ``value`` or raise ContractError."""
+
+    @abstractmethod
+    def describe(self) -> str:
+        """A short human description, used in error messages and docs."""
+
+
+@dataclass(frozen=True)
+class Real(FieldSpec):
+    """A finite real number, optionally bounded."""
+
+    minimum: float = -math.inf
+    maximum: float = math.inf
+
+    def check(self, name: str, value: Any) -> float:
+        if not _is_number(value):
+            raise ContractError(f"field '{name}': expected a number, got {type(value).__name__}")
+        number = float(value)
+        if not math.isfinite(number):
+            raise ContractError(f"field '{name}': must be finite, got {number}")
+        if not self.minimum <= number <= self.maximum:
+            raise ContractError(
+                f"field '{name}': {number} outside [{self.minimum}, {self.maximum}]"
+            )
+        return number
+
+    def describe(self) -> str:
+        return "float"
+
+
+@dataclass(frozen=True)
+class Count(FieldSpec):
+    """A non-negative integer (sequence numbers, counters)."""
+
+    def check(self, name: str, value: Any) -> int:
+        if not isinstance(value, int) or isinstance(value, bool):
+            raise ContractError(f"field '{name}': expected an integer, got {type(value).__name__}")
+        if value < 0:
+            raise ContractError(f"field '{name}': must be >= 0, got {value}")
+        return value
+
+    def describe(self) -> str:
+        return "int >= 0"
+
+
+@dataclass(frozen=True)
+class Flag(FieldSpec):
+    """A boolean."""
+
+    def check(self, name: str, value: Any) -> bool:
+        if not isinstance(value, bool):
+            raise ContractError(f"field '{name}': expected true/false, got {type(value).__name__}")
+        return value
+
+    def describe(self) -> str:
+        return "bool"
+
+
+@dataclass(frozen=True)
+class Text(FieldSpec):
+    """A short UTF-8 string."""
+
+    max_chars: int = MAX_TEXT_CHARS
+
+    def check(self, name: str, value: Any) -> str:
+        if not isinstance(value, str):
+            raise ContractError(f"field '{name}': expected a string, got {type(value).__name__}")
+        if len(value) > self.max_chars:
+            raise ContractError(f"field '{name}': longer than {self.max_chars} characters")
+        return value
+
+    def describe(self) -> str:
+        return "str"
+
+
+@dataclass(frozen=True)
+class Vector(FieldSpec):
+    """A fixed-length array of finite reals (positions in m, joints in rad)."""
+
+    length: int
+    element: Real = Real()
+
+    def check(self, name: str, value: Any) -> tuple[float, ...]:
+        if not isinstance(value, (list, tuple)):
+            raise ContractError(
+                f"field '{name}': expected an array of {self.length} numbers, "
+                f"got {type(value).__name__}"
+            )
+        if len(value) != self.length:
+            raise ContractError(
+                f"field '{name}': expected {self.length} numbers, got {len(value)}"
+            )
+        return tuple(self.element.check(f"{name}[{i}]", item) for i, item in enumerate(value))
+
+    def describe(self) -> str:
+        return f"[{self.length}] float"
+
+
+@dataclass(frozen=True)
+class Probabilities(Vector):
+    """A probability vector: entries in [0, 1] summing to one (within tolerance)."""
+
+    element: Real = Real(0.0, 1.0)
+    tolerance: float = 1e-3
+
+    def check(self, name: str, value: Any) -> tuple[float, ...]:
+        probabilities = super().check(name, value)
+        total = math.fsum(probabilities)
+        if abs(total - 1.0) > self.tolerance:
+            raise ContractError(f"field '{name}': probabilities sum to {total:.6f}, not 1")
+        return probabilities
+
+    def describe(self) -> str:
+        return f"[{self.length}] probability"
+
+
+@dataclass(frozen=True)
+class UnitQuaternion(Vector):
+    """A unit quaternion; the field name states its layout (``quat_wxyz``)."""
+
+    length: int = 4
+    tolerance: float = 1e-3
+
+    def check(self, name: str, value: Any) -> tuple[float, ...]:
+        quaternion = super().check(name, value)
+        norm = math.sqrt(math.fsum(c * c for c in quaternion))
+        if abs(norm - 1.0) > self.tolerance:
+            raise ContractError(f"field '{name}': quaternion norm {norm:.6f}, not 1")
+        return quaternion
+
+    def describe(self) -> str:
+        return "[4] unit quaternion"
+
+
+@dataclass(frozen=True)
+class Flags(FieldSpec):
+    """A fixed-length array of booleans (per-hand flags: left, right)."""
+
+    length: int
+
+    def check(self, name: str, value: Any) -> tuple[bool, ...]:
+        if not isinstance(value, (list, tuple)) or len(value) != self.length:
+            raise ContractError(f"field '{name}': expected {self.length} booleans")
+        return tuple(Flag().check(f"{name}[{i}]", item) for i, item in enumerate(value))
+
+    def describe(self) -> str:
+        return f"[{self.length}] bool"
+
+
+@dataclass(frozen=True)
+class Mapping(FieldSpec):
+    """A small string-keyed map whose values all satisfy one spec."""
+
+    value: FieldSpec
+
+    def check(self, name: str, value: Any) -> dict[str, Any]:
+        if not isinstance(value, dict):
+            raise ContractError(f"field '{name}': expected a map, got {type(value).__name__}")
+        if len(value) > MAX_MAP_ENTRIES:
+            raise ContractError(f"field '{name}': more than {MAX_MAP_ENTRIES} entries")
+        checked = {}
+        for key, item in value.items():
+            Text().check(f"{name} key", key)
+            checked[key] = self.value.check(f"{name}.{key}", item)
+        return checked
+
+    def describe(self) -> str:
+        return f"map str -> {self.value.describe()}"
+
+
+@dataclass(frozen=True)
+class Scalar(FieldSpec):
+    """Any one of: finite number, bool, short string (event details)."""
+
+    def check(self, name: str, value: Any) -> float | int | bool | str:
+        if isinstance(value, bool):
+            return value
+        if isinstance(value, int):
+            return value
+        if isinstance(value, float):
+            return Real().check(name, value)
+        return Text().check(name, value)
+
+    def describe(self) -> str:
+        return "number | bool | str"

@@ -1,0 +1,187 @@
+"""The v1 message contract: every payload that crosses the bus.
+
+Other tools subscribe to these keys, so the field names below are an external
+contract: extend freely with optional fields, bump :data:`SCHEMA_VERSION` to
+change or remove one. Positions are metres in the robot world frame (z up,
+x from the robot toward the receiver, origin on the floor under the midpoint of
+the two arm bases); joint angles are radians; gripper openings are metres.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+from shared.contract.fields import (
+    Count,
+    Flag,
+    Flags,
+    Mapping,
+    Probabilities,
+    Real,
+    Scalar,
+    Text,
+    UnitQuaternion,
+    Vector,
+)
+from shared.contract.record import Nested, Optional, Record, spec
+
+SCHEMA_VERSION = 1
+ARM_JOINTS = 7
+ROBOT_JOINTS = 2 * ARM_JOINTS
+PHASES = ("reach", "transfer", "retreat")
+GRIPPER_MAX_OPENING_M = 0.08
+
+_POSITION = Vector(3, Real(-100.0, 100.0))
+_JOINTS = Vector(ROBOT_JOINTS, Real(-10.0, 10.0))
+_GRIPPER = Vector(2, Real(0.0, GRIPPER_MAX_OPENING_M))
+_STAMP = Real(0.0, 1e12)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Message(Record):
+    """Common fields of every message.
+
+    ``origin`` is the ``stamp`` of the mocap frame this message descends from,
+    carried through every stage so end-to-end latency can be measured anywhere.
+    """
+
+    #: Key below ``handover/<cell>/`` (a trailing ``/*`` takes a suffix, e.g. the service name).
+    TOPIC: ClassVar[str]
+
+    v: int = spec(Count(), doc="schema version", default=SCHEMA_VERSION)
+    seq: int = spec(Count(), doc="per-publisher sequence number", default=0)
+    stamp: float = spec(_STAMP, doc="sender wall clock [s]", default=0.0)
+    origin: float = spec(_STAMP, doc="stamp of the originating mocap frame [s]", default=0.0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class HandPair(Record):
+    """Left and right hand positions [m]."""
+
+    left: tuple[float, ...] = spec(_POSITION, doc="left hand [m]")
+    right: tuple[float, ...] = spec(_POSITION, doc="right hand [m]")
+
+
+@dataclass(frozen=True, kw_only=True)
+class ObjectPose(Record):
+    """Pose of the handed-over object."""
+
+    position: tuple[float, ...] = spec(_POSITION, doc="object centre [m]")
+    quat_wxyz: tuple[float, ...] = spec(UnitQuaternion(), doc="orientation, w first")
+
+
+@dataclass(frozen=True, kw_only=True)
+class ReceiverHands(Message):
+    """The receiver's tracked hands (and the object, when tracked)."""
+
+    TOPIC: ClassVar[str] = "mocap/receiver"
+
+    left: tuple[float, ...] = spec(_POSITION, doc="receiver left hand [m]")
+    right: tuple[float, ...] = spec(_POSITION, doc="receiver right hand [m]")
+    object: tuple[float, ...] | None = spec(
+        Optional(_POSITION), doc="tracked object centre [m]", default=None
+    )
+    phase: str | None = spec(
+        Optional(Text()), doc="receiver's own phase label, when the source knows it", default=None
+    )
+
+
+@dataclass(frozen=True, kw_only=True)
+class RobotState(Message):
+    """Measured state of both arms, grippers and the object."""
+
+    TOPIC: ClassVar[str] = "robot/state"
+
+    q: tuple[float, ...] = spec(_JOINTS, doc="joint angles, left j1..7 then right j1..7 [rad]")
+    hands: HandPair = spec(Nested(HandPair), doc="TCP positions {left, right} [m]")
+    gripper: tuple[float, ...] = spec(_GRIPPER, doc="gripper openings (left, right) [m]")
+    object: ObjectPose = spec(Nested(ObjectPose), doc="object pose {position, quat_wxyz}")
+    held_by_robot: tuple[bool, ...] | None = spec(
+        Optional(Flags(2)), doc="object attached to (left, right) gripper", default=None
+    )
+    held_by_receiver: tuple[bool, ...] | None = spec(
+        Optional(Flags(2)), doc="object attached to receiver (left, right) hand", default=None
+    )
+    dropped: bool | None = spec(Optional(Flag()), doc="object fell", default=None)
+
+
+@dataclass(frozen=True, kw_only=True)
+class HandsPlan(Message):
+    """Predicted next robot hand positions and the handover phase belief."""
+
+    TOPIC: ClassVar[str] = "plan/hands"
+
+    left: tuple[float, ...] = spec(_POSITION, doc="predicted left hand [m]")
+    right: tuple[float, ...] = spec(_POSITION, doc="predicted right hand [m]")
+    phase: tuple[float, ...] = spec(
+        Probabilities(len(PHASES)), doc="probabilities of (reach, transfer, retreat)"
+    )
+    controller: str | None = spec(Optional(Text()), doc="'hsmm' or 'baseline'", default=None)
+
+
+@dataclass(frozen=True, kw_only=True)
+class GripPlan(Message):
+    """Hand targets that keep the grip width constant."""
+
+    TOPIC: ClassVar[str] = "plan/grip"
+
+    left: tuple[float, ...] = spec(_POSITION, doc="constrained left hand [m]")
+    right: tuple[float, ...] = spec(_POSITION, doc="constrained right hand [m]")
+    grip: tuple[float, ...] = spec(Vector(3), doc="grip vector left - right [m]")
+    status: str = spec(Text(), doc="solver status: closed_form, qp, held_*")
+    phase: tuple[float, ...] | None = spec(
+        Optional(Probabilities(len(PHASES))), doc="phase belief passed through", default=None
+    )
+    width_error_m: float | None = spec(
+        Optional(Real()), doc="| |left-right| - |g0| | [m]", default=None
+    )
+
+
+@dataclass(frozen=True, kw_only=True)
+class RobotCommand(Message):
+    """Joint position command for both arms and the grippers."""
+
+    TOPIC: ClassVar[str] = "robot/command"
+
+    q: tuple[float, ...] = spec(_JOINTS, doc="joint targets, left j1..7 then right j1..7 [rad]")
+    gripper: tuple[float, ...] = spec(_GRIPPER, doc="gripper opening targets (left, right) [m]")
+    reached: tuple[bool, ...] | None = spec(
+        Optional(Flags(2)), doc="IK reached the (left, right) target within tolerance", default=None
+    )
+    limited: bool | None = spec(
+        Optional(Flag()), doc="a joint or velocity limit clipped the solution", default=None
+    )
+
+
+@dataclass(frozen=True, kw_only=True)
+class Event(Message):
+    """Phase changes, handover start/end, faults (key ``event/<kind>``)."""
+
+    TOPIC: ClassVar[str] = "event/*"
+
+    kind: str = spec(Text(), doc="event kind, equals the key suffix")
+    detail: dict | None = spec(
+        Optional(Mapping(Scalar())), doc="free-form details (number, bool or str values)", default=None
+    )
+
+
+@dataclass(frozen=True, kw_only=True)
+class ServiceStats(Message):
+    """Per-service counters, published once a second (key ``stats/<service>``)."""
+
+    TOPIC: ClassVar[str] = "stats/*"
+
+    service: str = spec(Text(), doc="service name")
+    counters: dict = spec(Mapping(Count()), doc="received, published, dropped_invalid, ...")
+
+
+MESSAGE_TYPES: tuple[type[Message], ...] = (
+    ReceiverHands,
+    RobotState,
+    HandsPlan,
+    GripPlan,
+    RobotCommand,
+    Event,
+    ServiceStats,
+)

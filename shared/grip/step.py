@@ -1,0 +1,123 @@
+"""The grip step object: predicted hands in, width-preserving safe hands out.
+
+Strict because it steers the robot: anything that cannot be solved safely (NaN
+input, infeasible limits, solver failure) holds the last safe hands and says why
+in ``status``; it never raises on input.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import StrEnum
+
+import numpy as np
+
+from shared.errors import SolverError
+from shared.grip.config import GripConfig
+from shared.grip.constraints import GripConstraint, MinHeight, StepBound, WorkspaceBox
+from shared.grip.grip_vector import closed_form_hands, next_grip_vector
+from shared.grip.qp import GripQp
+
+
+class GripStatus(StrEnum):
+    """How a cycle's output was obtained."""
+
+    CLOSED_FORM = "closed_form"
+    QP = "qp"
+    HELD_INFEASIBLE = "held_infeasible"
+    HELD_INVALID = "held_invalid"
+    HELD_SOLVER = "held_solver_error"
+
+
+@dataclass(frozen=True)
+class GripResult:
+    """Commanded hands (m, world frame), grip vector g_i, status, width error |‖x_l-x_r‖-‖g_0‖|."""
+
+    left: np.ndarray
+    right: np.ndarray
+    grip: np.ndarray
+    status: str
+    width_error_m: float
+    solver_status: str = ""
+
+    @property
+    def held(self) -> bool:
+        return self.status.startswith("held")
+
+
+def _as_vec3(value: object) -> np.ndarray | None:
+    try:
+        arr = np.asarray(value, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        return None
+    return arr if arr.shape == (3,) and np.all(np.isfinite(arr)) else None
+
+
+class GripStep:
+    """Stateful grip stage (one per handover): ``reset`` then ``step`` every cycle."""
+
+    def __init__(self, config: GripConfig = GripConfig()) -> None:
+        self.config = config
+        self.constraints: list[GripConstraint] = [
+            WorkspaceBox((np.array(config.left_lower_m), np.array(config.left_upper_m)),
+                         (np.array(config.right_lower_m), np.array(config.right_upper_m))),
+            StepBound(config.step_max_m),
+            MinHeight(config.z_min_m),
+        ]
+        self.qp = GripQp(self.constraints, config.solver)
+        self._left: np.ndarray | None = None
+        self._right: np.ndarray | None = None
+        self._grip = np.zeros(3)
+        self._width_m = 0.0
+
+    def reset(self, left0: np.ndarray, right0: np.ndarray) -> None:
+        """Start a handover from the current hands: x^opt_0 = x^pred_0, g_0 = left0 - right0."""
+        left, right = _as_vec3(left0), _as_vec3(right0)
+        if left is None or right is None:
+            raise SolverError(f"GripStep.reset needs two finite 3-vectors, got {left0!r}, {right0!r}")
+        self._left, self._right = left, right
+        self._grip = left - right
+        self._width_m = float(np.linalg.norm(self._grip))
+
+    def _max_rotation_rad(self) -> float:
+        """Turn per cycle the step bound can follow: |Δg|_2 = 2|g|sin(θ/2) ≤ 2·step_max."""
+        if self._width_m <= 2.0 * self.config.step_max_m:
+            return self.config.max_rotation_rad
+        return min(self.config.max_rotation_rad, 2.0 * float(np.arcsin(self.config.step_max_m / self._width_m)))
+
+    def _result(self, left: np.ndarray, right: np.ndarray, status: GripStatus, solver_status: str = "") -> GripResult:
+        width_error = abs(float(np.linalg.norm(left - right)) - self._width_m)
+        return GripResult(left.copy(), right.copy(), self._grip.copy(), str(status), width_error, solver_status)
+
+    def _violation_m(self, left: np.ndarray, right: np.ndarray) -> float:
+        return max(c.violation_m(left, right) for c in self.constraints)
+
+    def step(self, pred_left: object, pred_right: object) -> GripResult:
+        """One cycle: update g_i from the prediction, then closed form or QP."""
+        if self._left is None or self._right is None:
+            raise SolverError("GripStep.step called before reset(left0, right0)")
+        prev_left, prev_right = self._left, self._right
+        p_left, p_right = _as_vec3(pred_left), _as_vec3(pred_right)
+        if p_left is None or p_right is None:
+            return self._result(prev_left, prev_right, GripStatus.HELD_INVALID)
+        grip_prev = self._grip
+        self._grip = next_grip_vector(grip_prev, prev_left - prev_right, p_left - p_right, self._max_rotation_rad())
+        for constraint in self.constraints:
+            constraint.update(prev_left, prev_right)
+        left, right = closed_form_hands(p_left, p_right, self._grip)
+        status, solver_status = GripStatus.CLOSED_FORM, ""
+        if not self.config.closed_form_fast_path or self._violation_m(left, right) > self.config.feasibility_tol_m:
+            solution = self.qp.solve(p_left, p_right, self._grip)
+            solver_status = solution.status
+            # Re-centre on g exactly: solver residuals would otherwise leak into the width.
+            left, right = closed_form_hands(solution.left, solution.right, self._grip)
+            status = GripStatus.QP
+            if not np.all(np.isfinite(left)):
+                self._grip = grip_prev
+                held = GripStatus.HELD_INFEASIBLE if "infeasible" in solution.status else GripStatus.HELD_SOLVER
+                return self._result(prev_left, prev_right, held, solver_status)
+            if self._violation_m(left, right) > self.config.feasibility_tol_m:
+                self._grip = grip_prev
+                return self._result(prev_left, prev_right, GripStatus.HELD_INFEASIBLE, solver_status)
+        self._left, self._right = left, right
+        return self._result(left, right, status, solver_status)

@@ -1,0 +1,96 @@
+"""The synthetic receiver's body: shoulders, reach and the lean that extends it.
+
+Segment ratios (fractions of stature H) follow Drillis & Contini (1966) as
+tabulated in Winter, *Biomechanics and Motor Control of Human Movement*:
+shoulder joint height 0.818 H, hip (greater trochanter) height 0.530 H, hand
+length 0.108 H. The shoulder joint centres are taken 0.18 H apart (biacromial
+breadth ~0.23 H less the joint inset). The grip point (palm centre) sits 0.6
+hand lengths behind the fingertip, so an arm reaches
+``span/2 - separation/2 - 0.6 * hand`` from its shoulder; a safety margin is
+taken off. When a target is beyond that, the trunk pitches forward about the
+hip, up to ``max_lean_rad``, which is what lets a 1.95 m person take an object
+at 1.0 m without stepping, and keeps a 1.55 m person upright at 1.2 m.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from shared.mocap.receiver_params import ReceiverParams
+
+SHOULDER_HEIGHT_RATIO = 0.818
+HIP_HEIGHT_RATIO = 0.530
+SHOULDER_SEPARATION_RATIO = 0.18
+HAND_LENGTH_RATIO = 0.108
+GRIP_FROM_FINGERTIP_HANDS = 0.6
+REACH_MARGIN_M = 0.03
+REST_HEIGHT_RATIO = 0.48
+CARRY_HEIGHT_RATIO = 0.64
+CARRY_FORWARD_M = 0.28
+LEAN_STEPS = 36
+
+
+@dataclass(frozen=True, eq=False)
+class ReachSolution:
+    """Hand targets after the reach limit, the lean used, and whether both were reachable."""
+
+    left: NDArray[np.float64]
+    right: NDArray[np.float64]
+    lean_rad: float
+    reachable: bool
+
+
+class ReceiverBody:
+    """Geometry of one receiver standing at ``standing_distance_m`` facing the robot (-x)."""
+
+    def __init__(self, params: ReceiverParams) -> None:
+        height_m = params.height_m
+        separation_m = SHOULDER_SEPARATION_RATIO * height_m
+        self.reach_m = (
+            float(params.arm_span_m) / 2.0
+            - separation_m / 2.0
+            - GRIP_FROM_FINGERTIP_HANDS * HAND_LENGTH_RATIO * height_m
+            - REACH_MARGIN_M
+        )
+        self._x_m = params.standing_distance_m
+        self._hip_z_m = HIP_HEIGHT_RATIO * height_m
+        self._trunk_m = (SHOULDER_HEIGHT_RATIO - HIP_HEIGHT_RATIO) * height_m
+        # Receiver faces -x: its left shoulder is on the -y side.
+        self._shoulder_y_m = params.lateral_offset_m + np.array([-separation_m / 2.0, separation_m / 2.0])
+        self._leans_rad = np.linspace(0.0, params.max_lean_rad, LEAN_STEPS)
+        rest_x_m = self._x_m - 0.08
+        rest_z_m = REST_HEIGHT_RATIO * height_m
+        self.rest_left = np.array([rest_x_m, self._shoulder_y_m[0] - 0.02, rest_z_m])
+        self.rest_right = np.array([rest_x_m, self._shoulder_y_m[1] + 0.02, rest_z_m])
+        self.carry_centre = np.array(
+            [self._x_m - CARRY_FORWARD_M, params.lateral_offset_m, CARRY_HEIGHT_RATIO * height_m]
+        )
+
+    def shoulders(self, lean_rad: float | NDArray[np.float64]) -> NDArray[np.float64]:
+        """Shoulder centres (..., 2 hands, 3) for a forward trunk pitch ``lean_rad``."""
+        lean = np.asarray(lean_rad, dtype=np.float64)[..., None]
+        x = self._x_m - self._trunk_m * np.sin(lean)
+        z = self._hip_z_m + self._trunk_m * np.cos(lean)
+        shape = np.broadcast_shapes(lean.shape[:-1] + (2,))
+        return np.stack(
+            [np.broadcast_to(x, shape), np.broadcast_to(self._shoulder_y_m, shape), np.broadcast_to(z, shape)],
+            axis=-1,
+        )
+
+    def solve(self, left: NDArray[np.float64], right: NDArray[np.float64]) -> ReachSolution:
+        """Least lean that puts both targets in reach, else the best lean and clamped targets."""
+        targets = np.stack([left, right])
+        shoulders = self.shoulders(self._leans_rad)  # (L, 2, 3)
+        excess_m = np.max(np.linalg.norm(targets[None] - shoulders, axis=-1), axis=-1) - self.reach_m
+        feasible = np.flatnonzero(excess_m <= 0.0)
+        index = int(feasible[0]) if feasible.size else int(np.argmin(excess_m))
+        offsets = targets - shoulders[index]
+        distances_m = np.linalg.norm(offsets, axis=-1, keepdims=True)
+        scale = np.minimum(1.0, self.reach_m / np.maximum(distances_m, 1e-9))
+        clamped = shoulders[index] + offsets * scale
+        return ReachSolution(
+            left=clamped[0], right=clamped[1], lean_rad=float(self._leans_rad[index]), reachable=bool(feasible.size)
+        )

@@ -1,0 +1,152 @@
+"""Parameters of the synthetic receiver, and a seeded factory of varied receivers.
+
+The paper's pilot study found its model did not adapt to tall receivers; drawing
+receivers of different heights, spans, speeds and hesitations makes that
+weakness measurable in simulation.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+
+import numpy as np
+
+from shared.errors import ConfigError
+
+
+def _check_range(name: str, value: float, low: float, high: float, unit: str) -> None:
+    if not (math.isfinite(value) and low <= value <= high):
+        raise ConfigError(f"{name} must be in [{low}, {high}] {unit}, got {value!r}")
+
+
+@dataclass(frozen=True)
+class GraspPoints:
+    """Where the receiver's hands go relative to the object centre (robot world frame).
+
+    The robot holds the object by its sides along y; the receiver takes it by the
+    face nearer to it, ``near_face_offset_m`` toward +x (the receiver's side), each
+    hand ``lateral_fraction`` of the half-width out from the centre. The receiver
+    faces -x, so its left hand is on the -y side.
+    """
+
+    near_face_offset_m: float = 0.06
+    lateral_fraction: float = 0.6
+    height_offset_m: float = 0.0
+
+    def __post_init__(self) -> None:
+        _check_range("near_face_offset_m", self.near_face_offset_m, -0.3, 0.3, "m")
+        _check_range("lateral_fraction", self.lateral_fraction, 0.0, 1.5, "")
+        _check_range("height_offset_m", self.height_offset_m, -0.3, 0.3, "m")
+
+    def offsets_m(self, half_width_m: float) -> tuple[np.ndarray, np.ndarray]:
+        """(left, right) hand offsets from the object centre [m]."""
+        lateral_m = self.lateral_fraction * half_width_m
+        left = np.array([self.near_face_offset_m, -lateral_m, self.height_offset_m])
+        right = np.array([self.near_face_offset_m, lateral_m, self.height_offset_m])
+        return left, right
+
+
+@dataclass(frozen=True)
+class ReceiverParams:
+    """One synthetic person. Lengths in metres, times in seconds.
+
+    ``arm_span_m`` defaults to the height (span ~ stature). ``standing_distance_m``
+    is the x of the receiver's shoulder line from the robot base plane (x = 0);
+    ``lateral_offset_m`` shifts the person along y. ``handedness`` > 0 makes the
+    right hand lead (start earlier by ``handedness * 0.1`` s), < 0 the left.
+    ``variability`` jitters speed and hesitation per handover (seeded).
+    """
+
+    height_m: float = 1.75
+    arm_span_m: float | None = None
+    approach_speed_m_s: float = 0.5
+    hesitation_s: float = 0.3
+    mid_reach_pause_s: float = 0.0
+    standing_distance_m: float = 0.95
+    lateral_offset_m: float = 0.0
+    handedness: float = 0.0
+    pause_between_s: float = 1.0
+    hold_timeout_s: float = 3.0
+    reach_timeout_s: float = 8.0
+    arrival_tolerance_m: float = 0.02
+    max_lean_rad: float = math.radians(35.0)
+    variability: float = 0.1
+    max_handovers: int | None = None
+    default_object_m: tuple[float, float, float] = (0.5, 0.0, 1.1)
+    default_half_width_m: float = 0.15
+    grasp: GraspPoints = field(default_factory=GraspPoints)
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        _check_range("height_m", self.height_m, 1.50, 2.00, "m")
+        if self.arm_span_m is None:
+            object.__setattr__(self, "arm_span_m", self.height_m)
+        _check_range("arm_span_m", float(self.arm_span_m), 0.9 * self.height_m, 1.1 * self.height_m, "m")
+        _check_range("approach_speed_m_s", self.approach_speed_m_s, 0.1, 2.0, "m/s")
+        _check_range("hesitation_s", self.hesitation_s, 0.0, 5.0, "s")
+        _check_range("mid_reach_pause_s", self.mid_reach_pause_s, 0.0, 5.0, "s")
+        _check_range("standing_distance_m", self.standing_distance_m, 0.5, 2.0, "m")
+        _check_range("lateral_offset_m", self.lateral_offset_m, -0.5, 0.5, "m")
+        _check_range("handedness", self.handedness, -1.0, 1.0, "")
+        _check_range("pause_between_s", self.pause_between_s, 0.0, 60.0, "s")
+        _check_range("hold_timeout_s", self.hold_timeout_s, 0.1, 60.0, "s")
+        _check_range("reach_timeout_s", self.reach_timeout_s, 0.5, 60.0, "s")
+        _check_range("arrival_tolerance_m", self.arrival_tolerance_m, 0.001, 0.1, "m")
+        _check_range("max_lean_rad", self.max_lean_rad, 0.0, math.radians(60.0), "rad")
+        _check_range("variability", self.variability, 0.0, 0.5, "")
+        _check_range("default_half_width_m", self.default_half_width_m, 0.0, 1.0, "m")
+        if self.max_handovers is not None and self.max_handovers < 0:
+            raise ConfigError(f"max_handovers must be >= 0 or None, got {self.max_handovers!r}")
+        if len(self.default_object_m) != 3 or not all(map(math.isfinite, self.default_object_m)):
+            raise ConfigError(f"default_object_m must be 3 finite numbers, got {self.default_object_m!r}")
+
+
+@dataclass(frozen=True)
+class ReceiverRanges:
+    """Uniform ranges the factory draws varied receivers from (inclusive)."""
+
+    height_m: tuple[float, float] = (1.55, 1.95)
+    span_to_height: tuple[float, float] = (0.97, 1.05)
+    approach_speed_m_s: tuple[float, float] = (0.3, 0.8)
+    hesitation_s: tuple[float, float] = (0.0, 0.8)
+    mid_reach_pause_s: tuple[float, float] = (0.0, 0.3)
+    standing_distance_m: tuple[float, float] = (0.85, 1.0)
+    lateral_offset_m: tuple[float, float] = (-0.05, 0.05)
+    handedness: tuple[float, float] = (-1.0, 1.0)
+
+    def __post_init__(self) -> None:
+        for item in fields(self):
+            low, high = getattr(self, item.name)
+            if not (math.isfinite(low) and math.isfinite(high) and low <= high):
+                raise ConfigError(f"range {item.name} must be (low, high) with low <= high, got {(low, high)!r}")
+
+
+def varied_receiver_params(
+    seed: int, count: int, ranges: ReceiverRanges | None = None, **fixed: object
+) -> list[ReceiverParams]:
+    """``count`` receivers drawn from ``ranges`` with one seeded generator.
+
+    ``fixed`` overrides any ReceiverParams field for all of them (e.g.
+    ``pause_between_s=0.5``); each receiver gets its own derived ``seed``.
+    """
+    if count < 0:
+        raise ConfigError(f"count must be >= 0, got {count}")
+    ranges = ranges or ReceiverRanges()
+    rng = np.random.default_rng(seed)
+    receivers = []
+    for _ in range(count):
+        height_m = float(rng.uniform(*ranges.height_m))
+        drawn: dict[str, object] = {
+            "height_m": height_m,
+            "arm_span_m": height_m * float(rng.uniform(*ranges.span_to_height)),
+            "approach_speed_m_s": float(rng.uniform(*ranges.approach_speed_m_s)),
+            "hesitation_s": float(rng.uniform(*ranges.hesitation_s)),
+            "mid_reach_pause_s": float(rng.uniform(*ranges.mid_reach_pause_s)),
+            "standing_distance_m": float(rng.uniform(*ranges.standing_distance_m)),
+            "lateral_offset_m": float(rng.uniform(*ranges.lateral_offset_m)),
+            "handedness": float(rng.uniform(*ranges.handedness)),
+            "seed": int(rng.integers(0, 2**31 - 1)),
+        }
+        receivers.append(ReceiverParams(**{**drawn, **fixed}))
+    return receivers

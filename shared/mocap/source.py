@@ -1,0 +1,118 @@
+"""The one interface every receiver source implements, and the frame it yields.
+
+Replay, the synthetic reactive receiver and the live OptiTrack client are
+interchangeable behind :class:`MocapSource`, so the mocap service, offline
+evaluation and tests drive any of them with the same loop.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from types import TracebackType
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from shared.errors import ContractError
+
+
+class Phase(enum.StrEnum):
+    """Handover phase of the receiver; values match the contract's phase labels."""
+
+    IDLE = "idle"
+    REACH = "reach"
+    TRANSFER = "transfer"
+    RETREAT = "retreat"
+
+
+def as_position(value: ArrayLike, *, name: str) -> NDArray[np.float64]:
+    """Return a read-only finite (3,) float array, or raise ContractError naming ``name``."""
+    try:
+        array = np.array(value, dtype=np.float64).reshape(3)
+    except (TypeError, ValueError):
+        raise ContractError(f"{name} must be 3 numbers [m], got {value!r}") from None
+    if not np.all(np.isfinite(array)):
+        raise ContractError(f"{name} must be finite [m], got {value!r}")
+    array.setflags(write=False)
+    return array
+
+
+@dataclass(frozen=True, eq=False)
+class MocapFrame:
+    """Receiver hands (and the object when known) at one instant, robot world frame.
+
+    ``time_s`` is on the caller's clock (the ``now_s`` passed to ``next_frame``),
+    so every source stamps frames the same way. ``stale`` marks a frame that
+    repeats the last good positions because tracking was lost.
+    """
+
+    time_s: float
+    left: NDArray[np.float64]
+    right: NDArray[np.float64]
+    object: NDArray[np.float64] | None = None
+    phase: Phase | None = None
+    stale: bool = False
+
+    def __post_init__(self) -> None:
+        if not math.isfinite(self.time_s):
+            raise ContractError(f"time_s must be finite, got {self.time_s!r}")
+        object.__setattr__(self, "left", as_position(self.left, name="left"))
+        object.__setattr__(self, "right", as_position(self.right, name="right"))
+        if self.object is not None:
+            object.__setattr__(self, "object", as_position(self.object, name="object"))
+        if self.phase is not None and not isinstance(self.phase, Phase):
+            try:
+                object.__setattr__(self, "phase", Phase(self.phase))
+            except ValueError:
+                valid = ", ".join(p.value for p in Phase)
+                raise ContractError(f"phase must be one of {valid}, got {self.phase!r}") from None
+
+
+@dataclass(frozen=True, eq=False)
+class ObjectObservation:
+    """What a reactive source may know of the handed-over object at this step.
+
+    ``half_width_m`` is half the object's extent along y (the grip width / 2),
+    ``released`` is True once the robot has let go of it.
+    """
+
+    position: NDArray[np.float64]
+    half_width_m: float
+    released: bool = False
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "position", as_position(self.position, name="object position"))
+        if not (math.isfinite(self.half_width_m) and 0.0 <= self.half_width_m <= 1.0):
+            raise ContractError(f"half_width_m must be in [0, 1] m, got {self.half_width_m!r}")
+
+
+class MocapSource(ABC):
+    """A source of receiver frames, polled by the caller at its own rate.
+
+    ``next_frame`` never blocks for long: it returns the frame for ``now_s`` or
+    ``None`` when it has nothing (replay finished, no fresh network data).
+    Sources that do not react to the object ignore ``scene``.
+    """
+
+    @abstractmethod
+    def next_frame(
+        self, now_s: float, *, scene: ObjectObservation | None = None
+    ) -> MocapFrame | None:
+        """Return the receiver frame at ``now_s`` [s], or None if there is none."""
+
+    def close(self) -> None:
+        """Release resources (sockets); the default source holds none."""
+
+    def __enter__(self) -> MocapSource:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()

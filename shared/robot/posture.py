@@ -1,0 +1,26 @@
+"""A human-like rest posture for the default (inverted, shoulder-bar) mount.
+
+Found offline by minimising, per arm, TCP error to (0.40, +-0.18, 0.95) m, the
+approach (TCP z) axis pointing at the other hand, a low and outward elbow and
+distance to joint-range centres, from 30 random starts (L-BFGS-B; see docs/robot.md).
+The right arm is the mirror image: in a Panda mirrored through the xz-plane the odd
+joints (1, 3, 5, 7) change sign and the even ones keep it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+REST_LEFT_RAD = (0.783, -0.656, -0.972, -2.428, 1.054, 1.707, 0.0)
+_MIRROR_SIGNS = np.array([-1.0, 1.0, -1.0, 1.0, -1.0, 1.0, -1.0])
+
+
+def mirror_arm(q_arm_rad: np.ndarray) -> np.ndarray:
+    """Joint angles of the mirrored arm that produce the mirror-image pose."""
+    return _MIRROR_SIGNS * np.asarray(q_arm_rad, dtype=float)
+
+
+def rest_posture() -> np.ndarray:
+    """q (14,): left j1..7 then right j1..7 of the rest posture (rad)."""
+    left = np.array(REST_LEFT_RAD)
+    return np.concatenate([left, mirror_arm(left)])
