@@ -64,7 +64,7 @@ class Received:
 class Publisher:
     """Publishes one message type, filling ``v``, ``seq``, ``stamp`` and ``origin``."""
 
-    def __init__(self, publisher: zenoh.Publisher, counters: Counters) -> None:
+    def __init__(self, publisher: zenoh.Publisher, counters: Counters | None) -> None:
         self._publisher = publisher
         self._counters = counters
         self._seq = 0
@@ -77,7 +77,8 @@ class Publisher:
         )
         self._publisher.put(encode(stamped))
         self._seq += 1
-        self._counters.add("published")
+        if self._counters is not None:
+            self._counters.add("published")
         return stamped
 
     def undeclare(self) -> None:
@@ -105,7 +106,10 @@ class Node:
         self._declared.append(
             self._session.liveliness().declare_token(alive_key(self.config.cell, self.service))
         )
-        stats = self.publisher(ServiceStats, suffix=self.service)
+        stats = Publisher(  # not counted: the counters describe the service's own traffic
+            self.session.declare_publisher(self.key(ServiceStats, self.service)), None
+        )
+        self._publishers.append(stats)
         self._stats_thread = threading.Thread(
             target=self._publish_stats, args=(stats,), name=f"{self.service}-stats", daemon=True
         )

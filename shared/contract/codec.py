@@ -11,7 +11,7 @@ from typing import Any, TypeVar
 import msgpack
 
 from shared.contract.keys import message_type_for_key
-from shared.contract.messages import SCHEMA_VERSION, Message
+from shared.contract.messages import Message, check_version
 from shared.errors import ContractError
 
 MAX_MESSAGE_BYTES = 1 << 20
@@ -38,11 +38,7 @@ def unpack_map(data: bytes) -> dict[str, Any]:
         raise ContractError(f"payload is not valid msgpack: {error}") from None
     if not isinstance(payload, dict):
         raise ContractError(f"payload must be a msgpack map, got {type(payload).__name__}")
-    version = payload.get("v")
-    if version != SCHEMA_VERSION:
-        raise ContractError(
-            f"unsupported schema version {version!r}; this build speaks v{SCHEMA_VERSION}"
-        )
+    check_version(payload.get("v"))
     return payload
 
 

@@ -25,6 +25,7 @@ from shared.contract.fields import (
     Vector,
 )
 from shared.contract.record import Nested, Optional, Record, spec
+from shared.errors import ContractError
 
 SCHEMA_VERSION = 1
 ARM_JOINTS = 7
@@ -53,6 +54,18 @@ class Message(Record):
     seq: int = spec(Count(), doc="per-publisher sequence number", default=0)
     stamp: float = spec(_STAMP, doc="sender wall clock [s]", default=0.0)
     origin: float = spec(_STAMP, doc="stamp of the originating mocap frame [s]", default=0.0)
+
+    def __post_init__(self) -> None:
+        check_version(self.v)
+        super().__post_init__()
+
+
+def check_version(version: object) -> None:
+    """Refuse any schema version but the one this build speaks."""
+    if version != SCHEMA_VERSION or isinstance(version, bool):
+        raise ContractError(
+            f"unsupported schema version {version!r}; this build speaks v{SCHEMA_VERSION}"
+        )
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -1,0 +1,118 @@
+"""echo, list and pub against a live router, and a foreign program on the bus."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import textwrap
+import time
+
+import pytest
+
+from shared.bus import BusConfig, Node
+from shared.contract import ReceiverHands
+
+pytestmark = pytest.mark.integration
+
+FOREIGN_PUBLISHER = textwrap.dedent(
+    """
+    # A program that knows only zenoh, msgpack and the README's key table.
+    import sys, time, json, msgpack, zenoh
+    endpoint, key, seconds = sys.argv[1], sys.argv[2], float(sys.argv[3])
+    config = zenoh.Config()
+    config.insert_json5("mode", '"client"')
+    config.insert_json5("connect/endpoints", json.dumps([endpoint]))
+    config.insert_json5("scouting/multicast/enabled", "false")
+    with zenoh.open(config) as session:
+        publisher = session.declare_publisher(key)
+        end = time.time() + seconds
+        seq = 0
+        while time.time() < end:
+            now = time.time()
+            publisher.put(msgpack.packb({"v": 1, "seq": seq, "stamp": now, "origin": now,
+                                         "left": [0.9, 0.25, 1.1], "right": [0.9, -0.25, 1.1]}))
+            seq += 1
+            time.sleep(0.05)
+    """
+)
+
+
+def test_echo_shows_what_a_foreign_program_publishes(cell):
+    echo = cell.cli_background("echo", "handover/**", "--count", "2", "--timeout", "15")
+    key = f"handover/{cell.cell}/mocap/receiver"
+    foreign = subprocess.Popen([sys.executable, "-c", FOREIGN_PUBLISHER, cell.endpoint, key, "15"])
+    try:
+        out, err = echo.communicate(timeout=20)
+    finally:
+        foreign.kill()
+        foreign.wait()
+    assert echo.returncode == 0, err
+    lines = [json.loads(line) for line in out.splitlines()]
+    assert len(lines) == 2
+    assert lines[0]["key"] == key
+    assert lines[0]["payload"]["left"] == [0.9, 0.25, 1.1]
+    assert lines[1]["payload"]["seq"] > lines[0]["payload"]["seq"]
+
+
+def test_echo_reports_undecodable_messages_on_stderr_and_goes_on(cell):
+    echo = cell.cli_background("echo", f"handover/{cell.cell}/**", "--count", "1", "--timeout", "15")
+    time.sleep(1.5)
+    bad = cell.cli("pub", f"handover/{cell.cell}/plan/hands", '{"left": [0,0,0]}')
+    assert bad.returncode == 2
+    good = cell.cli("pub", f"handover/{cell.cell}/mocap/receiver", '{"left": [1,0,1], "right": [1,0.3,1]}')
+    assert good.returncode == 0, good.stderr
+    out, err = echo.communicate(timeout=20)
+    assert echo.returncode == 0, err
+    assert json.loads(out)["payload"]["right"] == [1.0, 0.3, 1.0]
+
+
+@pytest.mark.parametrize(
+    ("payload", "message"),
+    [
+        ('{"left": [0.5, 0.2, NaN], "right": [0.5, -0.2, 1.0]}', "field 'left[2]': must be finite"),
+        ('{"left": [0.5, 0.2], "right": [0.5, -0.2, 1.0]}', "field 'left': expected 3 numbers, got 2"),
+        ('{"left": [0.5, 0.2, 1.0]}', "missing required field 'right'"),
+        ('{"v": 7, "left": [0.5, 0.2, 1.0], "right": [0.5, -0.2, 1.0]}', "unsupported schema version 7"),
+        ("[1, 2]", "payload must be a JSON object"),
+        ("{not json", "payload is not JSON"),
+    ],
+)
+def test_pub_rejects_invalid_messages_with_a_clear_error(cell, payload, message):
+    result = cell.cli("pub", f"handover/{cell.cell}/mocap/receiver", payload)
+    assert result.returncode == 2
+    assert message in result.stderr
+    assert result.stdout == ""
+
+
+def test_pub_rejects_keys_outside_the_contract(cell):
+    result = cell.cli("pub", f"handover/{cell.cell}/robot/teleport", "{}")
+    assert result.returncode == 2
+    assert "known:" in result.stderr and "robot/command" in result.stderr
+
+
+def test_list_shows_live_services_and_their_counters(cell):
+    config = BusConfig(cell=cell.cell, connect=(cell.endpoint,), stats_period_s=0.3)
+    with Node("probe", config) as node:
+        publisher = node.publisher(ReceiverHands)
+        for _ in range(5):
+            publisher.put(ReceiverHands(left=[1, 0.2, 1], right=[1, -0.2, 1]))
+        result = cell.cli("list", "--json", "--wait", "1.0")
+    assert result.returncode == 0, result.stderr
+    listing = json.loads(result.stdout)
+    assert listing["cell"] == cell.cell
+    assert listing["services"]["probe"]["published"] == 5
+    assert listing["services"]["probe"]["dropped_invalid"] == 0
+
+
+def test_tools_fail_fast_with_a_clear_error_when_no_router_listens():
+    from tests.conftest import REPO, free_port
+
+    result = subprocess.run(
+        [sys.executable, "-m", "shared.cli", "echo", "handover/**", "--count", "1",
+         "--connect", f"tcp/127.0.0.1:{free_port()}"],
+        cwd=REPO, capture_output=True, text=True, timeout=30,
+    )
+    assert result.returncode == 2
+    assert "cannot reach the Zenoh router" in result.stderr
+    assert "Traceback" not in result.stderr
