@@ -32,6 +32,12 @@ def wait_for_port(port: int, timeout_s: float = 10.0) -> None:
     raise TimeoutError(f"nothing listens on 127.0.0.1:{port} after {timeout_s} s")
 
 
+def run_cli(*args: str, timeout_s: float = 120.0) -> subprocess.CompletedProcess:
+    """Run ``handover ARGS`` (no bus flags added) to completion."""
+    return subprocess.run([sys.executable, "-m", "shared.cli", *args], cwd=REPO,
+                          capture_output=True, text=True, timeout=timeout_s)
+
+
 class Processes:
     """Service processes started by a test, all stopped with SIGTERM at teardown."""
 

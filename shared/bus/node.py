@@ -146,6 +146,10 @@ class Node:
             )
         )
 
+    def declare_raw_subscriber(self, keyexpr: str, callback) -> None:
+        """Undecoded samples for observers that keep bytes as they are (the recorder)."""
+        self._declared.append(self.session.declare_subscriber(keyexpr, callback))
+
     def receive(self, timeout_s: float) -> Received | None:
         """The oldest inbox entry, waiting at most ``timeout_s``; None on timeout or stop."""
         deadline = time.monotonic() + timeout_s

@@ -16,7 +16,7 @@ EXIT_ERROR = 2
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from shared.cli import bus_tools, run
+    from shared.cli import bus_tools, recording_tools, run
 
     parser = argparse.ArgumentParser(
         prog="handover",
@@ -25,6 +25,7 @@ def build_parser() -> argparse.ArgumentParser:
     subparsers = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     run.add_run_command(subparsers)
     bus_tools.add_commands(subparsers)
+    recording_tools.add_commands(subparsers)
     return parser
 
 

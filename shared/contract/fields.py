@@ -213,4 +213,4 @@ class Scalar(FieldSpec):
         return Text().check(name, value)
 
     def describe(self) -> str:
-        return "number | bool | str"
+        return "number, bool or str"

@@ -147,7 +147,7 @@ class GripPlan(Message):
         Optional(Probabilities(len(PHASES))), doc="phase belief passed through", default=None
     )
     width_error_m: float | None = spec(
-        Optional(Real()), doc="| |left-right| - |g0| | [m]", default=None
+        Optional(Real()), doc="deviation of the hand distance from the initial grip width [m]", default=None
     )
 
 
@@ -175,7 +175,7 @@ class Event(Message):
 
     kind: str = spec(Text(), doc="event kind, equals the key suffix")
     detail: dict | None = spec(
-        Optional(Mapping(Scalar())), doc="free-form details (number, bool or str values)", default=None
+        Optional(Mapping(Scalar())), doc="free-form details", default=None
     )
 
 

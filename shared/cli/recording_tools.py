@@ -1,0 +1,72 @@
+"""``record``, ``replay`` and ``info``: MCAP recordings of the bus."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import threading
+from pathlib import Path
+
+from shared.config import add_config_args, config_from_args
+from shared.runtime import configure_logging, stop_on_signals
+
+
+def add_commands(subparsers: argparse._SubParsersAction) -> None:
+    import services.recorder as recorder
+
+    record = subparsers.add_parser("record", help=recorder.HELP)
+    recorder.add_arguments(record)
+    add_config_args(record)
+    record.set_defaults(handler=record_command)
+
+    replay = subparsers.add_parser("replay", help="publish a recording back onto the bus")
+    replay.add_argument("file", type=Path, help="MCAP recording")
+    replay.add_argument("--speed", type=float, default=1.0, help="playback speed factor")
+    replay.add_argument("--keys", default=None, help="only keys matching this key expression")
+    replay.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    add_config_args(replay)
+    replay.set_defaults(handler=replay_command)
+
+    info = subparsers.add_parser("info", help="summarise a recording (keys, counts, rates)")
+    info.add_argument("file", type=Path, help="MCAP recording")
+    info.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    info.set_defaults(handler=info_command)
+
+
+def record_command(args: argparse.Namespace) -> int:
+    import services.recorder as recorder
+
+    configure_logging()
+    return recorder.run(config_from_args(args), args)
+
+
+def replay_command(args: argparse.Namespace) -> int:
+    from shared.bus import BusConfig, open_client_session
+    from shared.recording import read_samples, replay
+
+    configure_logging()
+    samples = read_samples(args.file, args.keys)
+    session = open_client_session(BusConfig.from_tree(config_from_args(args)))
+    stop = threading.Event()
+    stop_on_signals(stop)
+    try:
+        sent = replay(samples, session.put, speed=args.speed, should_stop=stop.is_set)
+    finally:
+        session.close()
+    result = {"file": str(args.file), "sent": sent}
+    print(json.dumps(result) if args.json else f"replayed {sent} messages from {args.file}")
+    return 0
+
+
+def info_command(args: argparse.Namespace) -> int:
+    from shared.recording import summarize
+
+    summary = summarize(args.file).as_dict()
+    if args.json:
+        print(json.dumps(summary))
+        return 0
+    print(f"{summary['path']}: {summary['messages']} messages over {summary['duration_s']} s")
+    for key, channel in summary["channels"].items():
+        print(f"  {key:<45} {channel['messages']:>8} msgs {channel['rate_hz']:>8} Hz"
+              f" {channel['invalid']:>6} invalid")
+    return 0
