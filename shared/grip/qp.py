@@ -22,7 +22,7 @@ from shared.grip.constraints import GripConstraint
 _ACCEPTED = (cp.OPTIMAL, cp.OPTIMAL_INACCURATE)
 _SOLVER_OPTIONS: dict[str, dict[str, object]] = {
     "CLARABEL": {},
-    "OSQP": {"eps_abs": 1e-9, "eps_rel": 1e-9, "polish": True, "max_iter": 20000},
+    "OSQP": {"eps_abs": 1e-9, "eps_rel": 1e-9, "polishing": True, "max_iter": 20000},
 }
 
 

@@ -24,6 +24,7 @@ class GripStatus(StrEnum):
 
     CLOSED_FORM = "closed_form"
     QP = "qp"
+    QP_KEPT_GRIP = "qp_kept_grip"
     HELD_INFEASIBLE = "held_infeasible"
     HELD_INVALID = "held_invalid"
     HELD_SOLVER = "held_solver_error"
@@ -69,6 +70,7 @@ class GripStep:
         self._right: np.ndarray | None = None
         self._grip = np.zeros(3)
         self._width_m = 0.0
+        self._last_solver_status = ""
 
     def reset(self, left0: np.ndarray, right0: np.ndarray) -> None:
         """Start a handover from the current hands: x^opt_0 = x^pred_0, g_0 = left0 - right0."""
@@ -92,32 +94,43 @@ class GripStep:
     def _violation_m(self, left: np.ndarray, right: np.ndarray) -> float:
         return max(c.violation_m(left, right) for c in self.constraints)
 
+    def _solve(
+        self, p_left: np.ndarray, p_right: np.ndarray, grip: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, GripStatus, str] | None:
+        """Closed form when it satisfies every inequality, else the QP; None if infeasible."""
+        left, right = closed_form_hands(p_left, p_right, grip)
+        if self.config.closed_form_fast_path and self._violation_m(left, right) <= self.config.feasibility_tol_m:
+            return left, right, GripStatus.CLOSED_FORM, ""
+        solution = self.qp.solve(p_left, p_right, grip)
+        # Re-centre on g exactly: solver residuals would otherwise leak into the width.
+        left, right = closed_form_hands(solution.left, solution.right, grip)
+        if not np.all(np.isfinite(left)) or self._violation_m(left, right) > self.config.feasibility_tol_m:
+            self._last_solver_status = solution.status
+            return None
+        return left, right, GripStatus.QP, solution.status
+
     def step(self, pred_left: object, pred_right: object) -> GripResult:
-        """One cycle: update g_i from the prediction, then closed form or QP."""
+        """One cycle: g_i from the prediction, then closed form or QP, else fall back.
+
+        Fallbacks, in order: keep g_{i-1} (a turn the step bound cannot follow next to
+        a box wall; translation alone stays feasible), then hold the last safe hands.
+        """
         if self._left is None or self._right is None:
             raise SolverError("GripStep.step called before reset(left0, right0)")
         prev_left, prev_right = self._left, self._right
         p_left, p_right = _as_vec3(pred_left), _as_vec3(pred_right)
         if p_left is None or p_right is None:
             return self._result(prev_left, prev_right, GripStatus.HELD_INVALID)
-        grip_prev = self._grip
-        self._grip = next_grip_vector(grip_prev, prev_left - prev_right, p_left - p_right, self._max_rotation_rad())
         for constraint in self.constraints:
             constraint.update(prev_left, prev_right)
-        left, right = closed_form_hands(p_left, p_right, self._grip)
-        status, solver_status = GripStatus.CLOSED_FORM, ""
-        if not self.config.closed_form_fast_path or self._violation_m(left, right) > self.config.feasibility_tol_m:
-            solution = self.qp.solve(p_left, p_right, self._grip)
-            solver_status = solution.status
-            # Re-centre on g exactly: solver residuals would otherwise leak into the width.
-            left, right = closed_form_hands(solution.left, solution.right, self._grip)
-            status = GripStatus.QP
-            if not np.all(np.isfinite(left)):
-                self._grip = grip_prev
-                held = GripStatus.HELD_INFEASIBLE if "infeasible" in solution.status else GripStatus.HELD_SOLVER
-                return self._result(prev_left, prev_right, held, solver_status)
-            if self._violation_m(left, right) > self.config.feasibility_tol_m:
-                self._grip = grip_prev
-                return self._result(prev_left, prev_right, GripStatus.HELD_INFEASIBLE, solver_status)
-        self._left, self._right = left, right
-        return self._result(left, right, status, solver_status)
+        grip_prev = self._grip
+        grip_new = next_grip_vector(grip_prev, prev_left - prev_right, p_left - p_right, self._max_rotation_rad())
+        self._last_solver_status = ""
+        for grip, kept in ((grip_new, False), (grip_prev, True)):
+            solved = self._solve(p_left, p_right, grip)
+            if solved is not None:
+                left, right, status, solver_status = solved
+                self._grip, self._left, self._right = grip, left, right
+                return self._result(left, right, GripStatus.QP_KEPT_GRIP if kept else status, solver_status)
+        held = GripStatus.HELD_SOLVER if "solver_error" in self._last_solver_status else GripStatus.HELD_INFEASIBLE
+        return self._result(prev_left, prev_right, held, self._last_solver_status)

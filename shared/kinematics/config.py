@@ -28,8 +28,8 @@ class IkConfig:
     """
 
     mount: MountConfig = field(default_factory=MountConfig)
-    position_weight: float = 1.0
-    orientation_weight: float = 0.05
+    position_weight: float = 100.0
+    orientation_weight: float = 0.1
     posture_weight: float = 1e-3
     regularization_weight: float = 1e-5
     self_collisions: bool = True

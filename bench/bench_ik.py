@@ -1,0 +1,67 @@
+"""IK step time with and without self-collision avoidance, same target sequence.
+
+Writes bench/results/ik.json. Run: .venv/bin/python bench/bench_ik.py
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import time
+from pathlib import Path
+
+import numpy as np
+
+from shared.kinematics import BimanualIK, IkConfig
+
+STEPS = 400
+DT_S = 0.01
+
+
+def _targets() -> list[tuple[np.ndarray, np.ndarray]]:
+    """A handover-like sweep: hands reach forward, come together, go back."""
+    out = []
+    for i in range(STEPS):
+        s = 0.5 - 0.5 * np.cos(2 * np.pi * i / STEPS)
+        mid = np.array([0.40 + 0.25 * s, 0.0, 0.95 + 0.1 * s])
+        half = np.array([0.0, 0.18 - 0.08 * s, 0.0])
+        out.append((mid + half, mid - half))
+    return out
+
+
+def _run(config: IkConfig) -> dict[str, float]:
+    ik = BimanualIK(config)
+    q = np.array(config.rest_posture_rad)
+    samples, errors = [], []
+    for left, right in _targets():
+        start = time.perf_counter()
+        res = ik.step(left, right, left - right, q, DT_S)
+        samples.append(time.perf_counter() - start)
+        errors.append(max(res.error_left_m, res.error_right_m))
+        q = res.q
+    ms = np.array(samples) * 1e3
+    return {"p50_ms": float(np.percentile(ms, 50)), "p99_ms": float(np.percentile(ms, 99)),
+            "tracking_error_p99_mm": float(np.percentile(errors, 99) * 1e3)}
+
+
+def main() -> dict[str, object]:
+    with_coll = _run(IkConfig(self_collisions=True))
+    without = _run(IkConfig(self_collisions=False))
+    results = {
+        "machine": {"platform": platform.platform(), "python": platform.python_version(),
+                    "cpu_count": os.cpu_count(), "processor": platform.processor()},
+        "steps": STEPS,
+        "dt_s": DT_S,
+        "with_self_collisions": with_coll,
+        "without_self_collisions": without,
+        "ratio_p50_with_over_without": with_coll["p50_ms"] / without["p50_ms"],
+    }
+    out = Path(__file__).resolve().parent / "results" / "ik.json"
+    out.parent.mkdir(exist_ok=True)
+    out.write_text(json.dumps(results, indent=2) + "\n")
+    return results
+
+
+if __name__ == "__main__":
+    print(json.dumps(main(), indent=2))
