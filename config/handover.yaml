@@ -15,3 +15,39 @@ bus:
 router:
   listen: tcp/127.0.0.1:7447
   zenoh_config: zenoh/router.json5
+
+control:
+  rate_hz: 50.0          # mocap frames, plans, IK commands and sim state per second
+
+robot:                   # the bimanual mount; IK and simulator build the same model from it
+  base_height_m: 1.45    # arms hang from a shoulder bar at this height
+  base_spacing_m: 0.5    # distance between the two arm bases along y
+  base_x_m: 0.0
+  collision: primitive   # primitive (spheres/cylinders) or mesh
+
+grip:                    # the grip-width QP (robot world frame, metres)
+  left_lower_m: [0.15, -0.35, 0.3]
+  left_upper_m: [0.9, 0.8, 1.6]
+  right_lower_m: [0.15, -0.8, 0.3]
+  right_upper_m: [0.9, 0.35, 1.6]
+  step_max_m: 0.03       # largest change of any hand coordinate per cycle
+  z_min_m: 0.5           # both hands stay above this height
+  max_rotation_rad: 0.2  # largest turn of the grip vector per cycle
+  solver: CLARABEL       # or OSQP
+  closed_form_fast_path: true
+
+ik:                      # PlaCo whole-body IK
+  position_weight: 100.0
+  orientation_weight: 0.1
+  posture_weight: 0.001
+  self_collisions: true
+  self_collision_margin_m: 0.02   # arms never closer than this
+  self_collision_trigger_m: 0.08
+  velocity_scale: 1.0             # fraction of the URDF velocity limits
+  reach_tol_m: 0.001
+
+gripper:                 # when the robot lets go
+  closed_m: 0.0
+  open_m: 0.08
+  confirm_s: 0.3                  # receiver must hold with both hands this long
+  require_transfer_phase: true    # and the planner must believe reach is over

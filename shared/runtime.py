@@ -1,11 +1,20 @@
-"""Process-level plumbing shared by every service: logging and stop signals."""
+"""Process-level plumbing shared by every service: logging, stop signals, the node, the rate."""
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import signal
 import sys
 import threading
+from collections.abc import Iterator
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+from shared.errors import ConfigError
+
+if TYPE_CHECKING:
+    from shared.bus import Node
 
 
 def configure_logging(level: str = "INFO") -> None:
@@ -26,3 +35,32 @@ def stop_on_signals(stop: threading.Event) -> None:
 
     signal.signal(signal.SIGINT, handler)
     signal.signal(signal.SIGTERM, handler)
+
+
+@contextlib.contextmanager
+def service_node(service: str, tree: dict[str, Any]) -> Iterator[Node]:
+    """Open a service's node from the configuration tree, stopping on SIGINT/SIGTERM."""
+    from shared.bus import BusConfig, Node
+
+    bus = BusConfig.from_tree(tree)
+    with Node(service, bus) as node:
+        stop_on_signals(node.stop)
+        logging.getLogger(f"handover.{service}").info(
+            "%s up in cell %s via %s", service, bus.cell, ", ".join(bus.connect)
+        )
+        yield node
+
+
+@dataclass(frozen=True)
+class ControlConfig:
+    """The control loop's rate, shared by mocap, planning, IK and the simulator."""
+
+    rate_hz: float = 50.0
+
+    def __post_init__(self) -> None:
+        if not 1.0 <= self.rate_hz <= 1000.0:
+            raise ConfigError(f"control.rate_hz={self.rate_hz} must be within [1, 1000]")
+
+    @property
+    def period_s(self) -> float:
+        return 1.0 / self.rate_hz
