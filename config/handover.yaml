@@ -51,3 +51,21 @@ gripper:                 # when the robot lets go
   open_m: 0.08
   confirm_s: 0.3                  # receiver must hold with both hands this long
   require_transfer_phase: true    # and the planner must believe reach is over
+
+hsmm:                    # the learned controller
+  model: models/hsmm/default.npz   # relative to the repository root
+  max_speed_mps: 1.2
+
+baseline:                # the paper's comparison controller
+  speed_limit_mps: 0.5
+  standoff_m: 0.15
+
+sim:                     # the MuJoCo cell (see docs/sim.md for every gain)
+  timestep_s: 0.002      # physics at 500 Hz
+  attach_distance_m: 0.005
+  drop_height_m: 0.2
+
+episode:                 # how the simulated cell runs handovers
+  objects: [clothes, book, stool]   # handed over in turn; any of `handover objects`
+  timeout_s: 40.0
+  clear_distance_m: 0.2  # success once the receiver holds it this far from the robot's hands

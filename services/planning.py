@@ -1,0 +1,63 @@
+"""The loop shared by the hsmm and baseline services: one planner step per mocap frame.
+
+``mocap/receiver`` + ``robot/state`` in, ``plan/hands`` out; the planner
+restarts on ``event/handover_start``. The plan carries the mocap frame's
+``origin`` so end-to-end latency can be measured downstream.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from shared.contract import Event, HandsPlan, ReceiverHands, RobotState
+from shared.learning import Planner, PlannerInput
+from shared.runtime import service_node
+
+
+def run_planner(service: str, planner: Planner, tree: dict[str, Any]) -> int:
+    """Adapt ``planner`` to the bus until stopped."""
+    state: RobotState | None = None
+    with service_node(service, tree) as node:
+        node.subscribe(ReceiverHands)
+        node.subscribe(RobotState)
+        node.subscribe(Event, "handover_start")
+        publish = node.publisher(HandsPlan)
+        while not node.stop.is_set():
+            received = node.receive(timeout_s=0.2)
+            if received is None:
+                continue
+            match received.message:
+                case Event():
+                    planner.reset()
+                    state = None
+                case RobotState() as measured:
+                    state = measured
+                case ReceiverHands() as frame if state is not None:
+                    output = planner.step(
+                        PlannerInput(
+                            time_s=frame.stamp,
+                            receiver_left=np.array(frame.left),
+                            receiver_right=np.array(frame.right),
+                            robot_left=np.array(state.hands.left),
+                            robot_right=np.array(state.hands.right),
+                            object=np.array(state.object.position),
+                        )
+                    )
+                    if not (np.all(np.isfinite(output.left)) and np.all(np.isfinite(output.right))):
+                        node.counters.add("no_prediction")
+                        continue
+                    phase = np.clip(output.phase, 0.0, 1.0)
+                    publish.put(
+                        HandsPlan(
+                            left=output.left.tolist(),
+                            right=output.right.tolist(),
+                            phase=(phase / phase.sum()).tolist(),
+                            controller=service,
+                        ),
+                        origin=frame.origin,
+                    )
+                case ReceiverHands():
+                    node.counters.add("waiting_for_state")
+    return 0

@@ -1,0 +1,88 @@
+"""sim: the MuJoCo cell. Both arms, grippers, the object and the receiver's hands.
+
+Runs physics in real time, applies the newest ``robot/command``, moves the
+receiver's hands to the newest ``mocap/receiver`` frame and publishes
+``robot/state`` every control period. It owns the episode: it announces
+``event/handover_start``, judges each handover and announces
+``event/handover_end`` (succeeded, dropped or timed out), then starts the next.
+Without fresh commands the arms hold their last targets, as a real position
+controller would.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import itertools
+import logging
+import time
+from typing import Any
+
+HELP = "MuJoCo simulation of both arms, the object and the receiver: robot/command -> robot/state"
+LOG = logging.getLogger("handover.sim")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--objects", default=None, help="comma-separated objects to hand over in turn (default: episode.objects)"
+    )
+
+
+def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
+    from services.sim.adapter import state_message
+    from shared.config import section
+    from shared.contract import Event, ReceiverHands, RobotCommand, RobotState
+    from shared.episode import EpisodeConfig, EpisodeMonitor
+    from shared.robot import MountConfig
+    from shared.runtime import ControlConfig, service_node
+    from shared.sim import SimConfig, Simulator
+
+    mount = dataclasses.replace(section(tree, "robot", MountConfig), collision="mesh")
+    simulator = Simulator(dataclasses.replace(section(tree, "sim", SimConfig), mount=mount))
+    episode = section(tree, "episode", EpisodeConfig)
+    if args.objects:
+        episode = dataclasses.replace(episode, objects=tuple(args.objects.split(",")))
+    period_s = section(tree, "control", ControlConfig).period_s
+    objects = itertools.cycle(episode.objects)
+    with service_node("sim", tree) as node:
+        node.subscribe(RobotCommand)
+        node.subscribe(ReceiverHands)
+        publish_state = node.publisher(RobotState)
+        announce_start = node.publisher(Event, "handover_start")
+        announce_end = node.publisher(Event, "handover_end")
+
+        def start(index: int) -> EpisodeMonitor:
+            name = next(objects)
+            state = simulator.reset(name)
+            announce_start.put(Event(kind="handover_start", detail={
+                "index": index, "object": name, "grip_width_m": simulator.obj.grip_width_m,
+            }))
+            LOG.info("handover %d: %s", index, name)
+            return EpisodeMonitor(episode, index=index, object_name=name, start=state)
+
+        index = 0
+        monitor = start(index)
+        next_tick_s = time.monotonic()
+        while not node.stop.is_set():
+            while (remaining_s := next_tick_s - time.monotonic()) > 0:
+                received = node.receive(timeout_s=remaining_s)
+                if received is None:
+                    break
+                match received.message:
+                    case RobotCommand(q=q, gripper=gripper):
+                        simulator.apply_command(q, gripper)
+                    case ReceiverHands(left=left, right=right, phase=phase):
+                        simulator.set_receiver_hands(left, right, grasping=phase != "idle")
+            state = simulator.step(period_s)
+            publish_state.put(state_message(state))
+            report = monitor.update(state)
+            if report is not None:
+                announce_end.put(Event(kind="handover_end", detail=report.detail()))
+                LOG.info("handover %d %s after %.1f s", report.index, report.outcome, report.duration_s)
+                index += 1
+                monitor = start(index)
+            next_tick_s += period_s
+            if time.monotonic() - next_tick_s > period_s:
+                node.counters.add("overruns")
+                next_tick_s = time.monotonic()
+    return 0
