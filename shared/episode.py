@@ -53,6 +53,7 @@ class EpisodeReport:
     outcome: Outcome
     duration_s: float
     robot_hold_width_error_max_m: float
+    robot_hold_width_error_mean_m: float
     released_at_s: float | None
 
     def detail(self) -> dict[str, float | int | bool | str]:
@@ -64,6 +65,7 @@ class EpisodeReport:
             "dropped": self.outcome is Outcome.DROPPED,
             "duration_s": round(self.duration_s, 4),
             "robot_hold_width_error_max_m": self.robot_hold_width_error_max_m,
+            "robot_hold_width_error_mean_m": self.robot_hold_width_error_mean_m,
         }
         if self.released_at_s is not None:
             detail["released_at_s"] = round(self.released_at_s, 4)
@@ -71,7 +73,11 @@ class EpisodeReport:
 
 
 class EpisodeMonitor:
-    """Watches simulator states of one handover and says when and how it ended."""
+    """Watches simulator states of one handover and says when and how it ended.
+
+    It also measures the grip width error while the robot alone holds the
+    object (both grippers, no receiver hand): the quantity the grip QP exists for.
+    """
 
     def __init__(self, config: EpisodeConfig, *, index: int, object_name: str, start: SimState) -> None:
         self.config = config
@@ -79,15 +85,14 @@ class EpisodeMonitor:
         self.object_name = object_name
         self._start_s = start.time_s
         self._initial_width_m = start.grip_width_m
-        self._width_error_max_m = 0.0
+        self._width_errors_m: list[float] = []
         self._released_at_s: float | None = None
 
     def update(self, state: SimState) -> EpisodeReport | None:
         """The report once the handover has ended, else None."""
         elapsed_s = state.time_s - self._start_s
         if all(state.object_held_by_robot) and not any(state.object_held_by_receiver):
-            error_m = abs(state.grip_width_m - self._initial_width_m)
-            self._width_error_max_m = max(self._width_error_max_m, error_m)
+            self._width_errors_m.append(abs(state.grip_width_m - self._initial_width_m))
         if self._released_at_s is None and not state.robot_holds:
             self._released_at_s = elapsed_s
         if state.object_dropped:
@@ -105,6 +110,13 @@ class EpisodeMonitor:
         )
 
     def _report(self, outcome: Outcome, elapsed_s: float) -> EpisodeReport:
+        errors_m = self._width_errors_m or [0.0]
         return EpisodeReport(
-            self.index, self.object_name, outcome, elapsed_s, self._width_error_max_m, self._released_at_s
+            self.index,
+            self.object_name,
+            outcome,
+            elapsed_s,
+            robot_hold_width_error_max_m=max(errors_m),
+            robot_hold_width_error_mean_m=sum(errors_m) / len(errors_m),
+            released_at_s=self._released_at_s,
         )

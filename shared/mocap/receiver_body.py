@@ -69,16 +69,14 @@ class ReceiverBody:
             [self._x_m - CARRY_FORWARD_M, params.lateral_offset_m, CARRY_HEIGHT_RATIO * height_m]
         )
 
-    def shoulders(self, lean_rad: float | NDArray[np.float64]) -> NDArray[np.float64]:
-        """Shoulder centres (..., 2 hands, 3) for a forward trunk pitch ``lean_rad``."""
-        lean = np.asarray(lean_rad, dtype=np.float64)[..., None]
-        x = self._x_m - self._trunk_m * np.sin(lean)
-        z = self._hip_z_m + self._trunk_m * np.cos(lean)
-        shape = np.broadcast_shapes(lean.shape[:-1] + (2,))
-        return np.stack(
-            [np.broadcast_to(x, shape), np.broadcast_to(self._shoulder_y_m, shape), np.broadcast_to(z, shape)],
-            axis=-1,
-        )
+    def shoulders(self, leans_rad: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Shoulder centres (L, 2 hands, 3) for each forward trunk pitch in ``leans_rad`` (L,)."""
+        leans = np.atleast_1d(np.asarray(leans_rad, dtype=np.float64))
+        out = np.empty(leans.shape + (2, 3))
+        out[..., 0] = (self._x_m - self._trunk_m * np.sin(leans))[:, None]
+        out[..., 1] = self._shoulder_y_m
+        out[..., 2] = (self._hip_z_m + self._trunk_m * np.cos(leans))[:, None]
+        return out
 
     def solve(self, left: NDArray[np.float64], right: NDArray[np.float64]) -> ReachSolution:
         """Least lean that puts both targets in reach, else the best lean and clamped targets."""

@@ -1,0 +1,210 @@
+"""A synthetic receiver that reacts to the object: reach, grasp, retreat, repeat.
+
+It is a deterministic step object (state + input -> frame): each call gets the
+caller's time and, when known, the object's position, half-width and whether the
+robot has released it. Its hands aim at grasp points on the object WHERE IT IS,
+with minimum-jerk (bell-shaped speed) motions that re-plan as the object moves,
+limited by the reach of its arms (:mod:`shared.mocap.receiver_body`).
+
+Phases: IDLE (rest, then hesitation) -> REACH -> TRANSFER (holds the grasp
+points until the robot releases or a timeout) -> RETREAT (carries the object
+toward its body) -> IDLE (pause) -> ... until ``max_handovers``. The simulator,
+not this class, decides physical attachment.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from shared.errors import ContractError
+from shared.mocap.min_jerk import MinJerkTracker
+from shared.mocap.receiver_body import ReceiverBody
+from shared.mocap.receiver_params import ReceiverParams
+from shared.mocap.source import MocapFrame, MocapSource, ObjectObservation, Phase
+
+MIN_MOTION_S = 0.4  # shortest reach/retreat; faster looks robotic
+HAND_LEAD_S = 0.1  # at |handedness| = 1 the dominant hand starts this much earlier
+TRANSFER_HORIZON_S = 0.12  # how tightly the hands follow a held object
+
+
+@dataclass(frozen=True)
+class ReceiverStatus:
+    """What the receiver reports beyond its hands."""
+
+    phase: Phase
+    handover_count: int  # handovers that reached TRANSFER
+    abandoned_count: int  # reaches given up (timeout, object released before the grasp)
+    reachable: bool  # both grasp points within reach (after leaning)
+    holding: bool  # hands are on the grasp points in TRANSFER
+    lean_rad: float  # forward trunk pitch used for the current targets
+
+
+class ReactiveReceiver(MocapSource):
+    """The synthetic reactive receiver; see the module docstring for its behaviour."""
+
+    def __init__(self, params: ReceiverParams | None = None) -> None:
+        self.params = params or ReceiverParams()
+        self.body = ReceiverBody(self.params)
+        self._rng = np.random.default_rng(self.params.seed)
+        self._hands = (MinJerkTracker(self.body.rest_left), MinJerkTracker(self.body.rest_right))
+        self._last_s: float | None = None
+        self._phase = Phase.IDLE
+        self._phase_start_s = 0.0
+        self._reach_at_s: float | None = None  # when the hesitation ends
+        self._speed_m_s = self.params.approach_speed_m_s
+        self._start_s = np.zeros(2)  # per-hand motion start [s]
+        self._end_s = np.zeros(2)  # per-hand motion due time [s]
+        self._hold = np.stack([self.body.rest_left, self.body.rest_right])  # goal before a hand starts
+        self._previous_goal = self._hold.copy()
+        self._via_done = self.params.mid_reach_pause_s == 0.0
+        self._via_origin = self._hold.copy()  # hand positions when the reach began
+        self._carry_offsets = np.zeros((2, 3))
+        self._handovers = 0
+        self._abandoned = 0
+        self._reachable = True
+        self._holding = False
+        self._lean_rad = 0.0
+
+    @property
+    def status(self) -> ReceiverStatus:
+        """Phase, counters and reach state after the latest step."""
+        return ReceiverStatus(
+            self._phase, self._handovers, self._abandoned, self._reachable, self._holding, self._lean_rad
+        )
+
+    @property
+    def phase(self) -> Phase:
+        """Current phase (idle / reach / transfer / retreat)."""
+        return self._phase
+
+    @property
+    def handover_count(self) -> int:
+        """Number of handovers that reached the transfer phase."""
+        return self._handovers
+
+    def next_frame(self, now_s: float, *, scene: ObjectObservation | None = None) -> MocapFrame:
+        """Advance to ``now_s`` [s] reacting to ``scene`` (default object if None); return the hands."""
+        if self._last_s is None:
+            self._last_s = now_s
+            self._phase_start_s = now_s
+        if now_s < self._last_s:
+            raise ContractError(f"time went backwards: {now_s} < {self._last_s}")
+        dt_s = now_s - self._last_s
+        self._last_s = now_s
+        scene = scene or ObjectObservation(
+            position=np.array(self.params.default_object_m), half_width_m=self.params.default_half_width_m
+        )
+        offsets = self.params.grasp.offsets_m(scene.half_width_m)
+        grasp = np.stack([scene.position + offsets[0], scene.position + offsets[1]])
+        solution = self.body.solve(grasp[0], grasp[1])
+        self._reachable, self._lean_rad = solution.reachable, solution.lean_rad
+        reach_goal = np.stack([solution.left, solution.right])
+        self._transition(now_s, scene, grasp, reach_goal)
+        goal = self._goal(reach_goal)
+        self._stretch_for_moving_goal(goal)
+        for k, hand in enumerate(self._hands):
+            target = goal[k] if now_s >= self._start_s[k] else self._hold[k]
+            hand.step(target, self._end_s[k] - now_s, dt_s)
+        left, right = (hand.position for hand in self._hands)
+        return MocapFrame(time_s=now_s, left=left, right=right, phase=self._phase)
+
+    # -- phase logic -------------------------------------------------------------------------
+
+    def _transition(
+        self, now_s: float, scene: ObjectObservation, grasp: NDArray[np.float64], reach_goal: NDArray[np.float64]
+    ) -> None:
+        elapsed_s = now_s - self._phase_start_s
+        if self._phase is Phase.IDLE:
+            self._maybe_start_reach(now_s, scene, reach_goal)
+        elif self._phase is Phase.REACH:
+            if self._via_done and self._arrived(grasp):
+                self._handovers += 1
+                self._enter(Phase.TRANSFER, now_s)
+                self._plan(now_s, reach_goal, TRANSFER_HORIZON_S)
+            elif scene.released or elapsed_s > self.params.reach_timeout_s:
+                self._abandoned += 1
+                self._start_retreat(now_s, scene)
+            elif not self._via_done and now_s >= float(np.max(self._end_s)) + self.params.mid_reach_pause_s:
+                self._via_done = True
+                self._plan(now_s, reach_goal, self._reach_duration(reach_goal), lead=True)
+        elif self._phase is Phase.TRANSFER:
+            if scene.released or elapsed_s >= self.params.hold_timeout_s:
+                self._start_retreat(now_s, scene)
+        elif now_s >= float(np.max(self._end_s)):  # RETREAT done: rest the hands, then pause
+            self._enter(Phase.IDLE, now_s)
+            rest = np.stack([self.body.rest_left, self.body.rest_right])
+            self._plan(now_s, rest, self._reach_duration(rest))
+            self._reach_at_s = None
+        self._holding = self._phase is Phase.TRANSFER and self._arrived(grasp)
+
+    def _maybe_start_reach(self, now_s: float, scene: ObjectObservation, reach_goal: NDArray[np.float64]) -> None:
+        attempts = self._handovers + self._abandoned
+        pause_s = self.params.pause_between_s if attempts else 0.0
+        paused = now_s - self._phase_start_s < pause_s
+        limit = self.params.max_handovers
+        if scene.released or paused or (limit is not None and attempts >= limit):
+            self._reach_at_s = None
+            return
+        if self._reach_at_s is None:
+            jitter = self.params.variability
+            self._speed_m_s = self.params.approach_speed_m_s * (1.0 + self._rng.uniform(-jitter, jitter))
+            self._reach_at_s = now_s + self.params.hesitation_s * (1.0 + self._rng.uniform(-jitter, jitter))
+        if now_s >= self._reach_at_s:
+            self._enter(Phase.REACH, now_s)
+            self._via_done = self.params.mid_reach_pause_s == 0.0
+            self._via_origin = np.stack([hand.position for hand in self._hands])
+            goal = self._goal(reach_goal)
+            self._plan(now_s, goal, self._reach_duration(goal), lead=True)
+
+    def _start_retreat(self, now_s: float, scene: ObjectObservation) -> None:
+        self._enter(Phase.RETREAT, now_s)
+        positions = np.stack([hand.position for hand in self._hands])
+        self._carry_offsets = positions - scene.position
+        goal = self.body.carry_centre + self._carry_offsets
+        self._plan(now_s, goal, self._reach_duration(goal))
+
+    def _enter(self, phase: Phase, now_s: float) -> None:
+        self._phase = phase
+        self._phase_start_s = now_s
+
+    # -- motion ------------------------------------------------------------------------------
+
+    def _goal(self, reach_goal: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Where each hand is heading in the current phase."""
+        if self._phase is Phase.REACH and not self._via_done:
+            return 0.5 * (self._via_origin + reach_goal)  # the mid-reach via point, where it pauses
+        if self._phase in (Phase.REACH, Phase.TRANSFER):
+            return reach_goal
+        if self._phase is Phase.RETREAT:
+            return self.body.carry_centre + self._carry_offsets
+        return np.stack([self.body.rest_left, self.body.rest_right])
+
+    def _reach_duration(self, goal: NDArray[np.float64]) -> float:
+        """Duration at the approach (mean) speed for the farther hand; peak speed is 1.875x that."""
+        positions = np.stack([hand.position for hand in self._hands])
+        distance_m = float(np.max(np.linalg.norm(goal - positions, axis=1)))
+        return max(MIN_MOTION_S, distance_m / self._speed_m_s)
+
+    def _plan(self, now_s: float, goal: NDArray[np.float64], duration_s: float, *, lead: bool = False) -> None:
+        """Start a motion of both hands toward ``goal``; with ``lead`` the dominant hand goes first."""
+        delays = np.zeros(2)
+        if lead:
+            lag_s = abs(self.params.handedness) * HAND_LEAD_S
+            delays[0 if self.params.handedness > 0 else 1] = lag_s  # handedness > 0: left lags
+        self._hold = np.stack([hand.position for hand in self._hands])
+        self._start_s = now_s + delays
+        self._end_s = self._start_s + duration_s
+        self._previous_goal = goal.copy()
+
+    def _stretch_for_moving_goal(self, goal: NDArray[np.float64]) -> None:
+        """A goal that moved by d metres gets d / speed more time, so re-targeting stays human-paced."""
+        moved_m = np.linalg.norm(goal - self._previous_goal, axis=1)
+        self._end_s = self._end_s + moved_m / self._speed_m_s
+        self._previous_goal = goal.copy()
+
+    def _arrived(self, grasp: NDArray[np.float64]) -> bool:
+        positions = np.stack([hand.position for hand in self._hands])
+        return bool(np.all(np.linalg.norm(positions - grasp, axis=1) <= self.params.arrival_tolerance_m))

@@ -1,0 +1,136 @@
+"""The synthetic reactive receiver: reach, grasp, retreat, repeat; reach limits; determinism."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from shared.errors import ConfigError, ContractError
+from shared.mocap.min_jerk import MinJerkTracker
+from shared.mocap.receiver import ReactiveReceiver
+from shared.mocap.receiver_params import ReceiverParams, ReceiverRanges, varied_receiver_params
+from shared.mocap.source import MocapFrame, ObjectObservation, Phase
+
+DT_S = 0.01
+
+
+def run(
+    receiver: ReactiveReceiver, duration_s: float, object_m=(0.5, 0.0, 1.1), release_after_s: float | None = 0.3
+) -> list[MocapFrame]:
+    """Drive the receiver like the simulator: the robot releases ``release_after_s`` into a transfer."""
+    frames = []
+    transfer_since: float | None = None
+    for i in range(int(duration_s / DT_S)):
+        now_s = i * DT_S
+        position = object_m(now_s) if callable(object_m) else object_m
+        if receiver.phase is Phase.TRANSFER:
+            transfer_since = now_s if transfer_since is None else transfer_since
+        elif receiver.phase is Phase.IDLE:
+            transfer_since = None
+        held_s = None if transfer_since is None else now_s - transfer_since
+        released = release_after_s is not None and held_s is not None and held_s >= release_after_s
+        scene = ObjectObservation(position=np.asarray(position), half_width_m=0.15, released=released)
+        frames.append(receiver.next_frame(now_s, scene=scene))
+    return frames
+
+
+def test_min_jerk_matches_closed_form_and_is_bell_shaped() -> None:
+    tracker = MinJerkTracker(np.zeros(3))
+    goal, duration_s = np.array([0.4, 0.0, 0.2]), 1.0
+    positions = [tracker.step(goal, duration_s - i * DT_S, DT_S) for i in range(130)]
+    tau = np.arange(1, 89) * DT_S  # re-planning is exact until the 0.12 s horizon floor
+    expected = goal * (10 * tau**3 - 15 * tau**4 + 6 * tau**5)[:, None]
+    np.testing.assert_allclose(positions[:88], expected, atol=1e-9)
+    np.testing.assert_allclose(positions[-1], goal, atol=1e-4)
+    speed = np.linalg.norm(np.diff(np.array(positions), axis=0), axis=1) / DT_S
+    assert 0.45 <= (np.argmax(speed) + 1) * DT_S <= 0.55
+    assert speed.max() == pytest.approx(1.875 * np.linalg.norm(goal), rel=0.01)
+
+
+@pytest.mark.parametrize("height_m", [1.55, 1.95])
+@pytest.mark.parametrize("object_m", [(0.4, 0.0, 1.0), (0.6, 0.05, 1.2), (0.5, -0.05, 1.1)])
+def test_short_and_tall_receivers_take_the_object(height_m: float, object_m: tuple[float, float, float]) -> None:
+    receiver = ReactiveReceiver(ReceiverParams(height_m=height_m, max_handovers=1))
+    frames = run(receiver, 5.0, object_m)
+    phases = [f.phase for f in frames]
+    assert Phase.TRANSFER in phases and receiver.handover_count == 1
+    grasp = [f for f in frames if f.phase is Phase.TRANSFER][5]
+    assert grasp.left[1] < object_m[1] < grasp.right[1]  # facing -x: its left hand is on -y
+    assert np.linalg.norm(grasp.left - (np.array(object_m) + [0.06, -0.09, 0.0])) < 0.02
+    order = [p for i, p in enumerate(phases) if i == 0 or p is not phases[i - 1]]
+    assert order == [Phase.IDLE, Phase.REACH, Phase.TRANSFER, Phase.RETREAT, Phase.IDLE]
+
+
+def test_retreat_carries_toward_the_body_then_repeats() -> None:
+    receiver = ReactiveReceiver(ReceiverParams(pause_between_s=0.5, hesitation_s=0.2))
+    frames = run(receiver, 12.0)
+    assert receiver.handover_count >= 3
+    retreat_end = [
+        f for f, after in zip(frames, frames[1:]) if f.phase is Phase.RETREAT and after.phase is Phase.IDLE
+    ]
+    assert retreat_end and retreat_end[0].left[0] > 0.6  # pulled back toward the receiver (+x)
+
+
+def test_without_a_scene_it_reaches_the_default_object_and_times_out_the_hold() -> None:
+    receiver = ReactiveReceiver(ReceiverParams(hold_timeout_s=0.5, max_handovers=2))
+    phases = [receiver.next_frame(i * DT_S).phase for i in range(800)]
+    assert receiver.handover_count == 2 and phases[-1] is Phase.IDLE
+    assert phases.count(Phase.TRANSFER) == pytest.approx(100, abs=4)
+
+
+def test_out_of_reach_object_is_reported_and_abandoned() -> None:
+    receiver = ReactiveReceiver(ReceiverParams(height_m=1.55, reach_timeout_s=2.0, max_handovers=1))
+    frames = run(receiver, 4.0, (0.0, 0.0, 2.0))
+    assert not receiver.status.reachable
+    assert receiver.handover_count == 0 and receiver.status.abandoned_count == 1
+    shoulder_to_hand = np.linalg.norm(frames[150].left - receiver.body.shoulders(receiver.status.lean_rad)[0, 0])
+    assert shoulder_to_hand <= receiver.body.reach_m + 1e-6
+
+
+def test_follows_a_moving_object_without_jumps() -> None:
+    def moving(now_s: float) -> tuple[float, float, float]:
+        return (0.5 + 0.05 * np.sin(2.0 * now_s), 0.05 * np.sin(1.3 * now_s), 1.1)
+
+    receiver = ReactiveReceiver(ReceiverParams(max_handovers=1))
+    frames = run(receiver, 4.0, moving, release_after_s=1.0)
+    steps = np.linalg.norm(np.diff([f.left for f in frames], axis=0), axis=1)
+    assert steps.max() < 2.0 * DT_S  # under 2 m/s everywhere
+    held = [(f, i) for i, f in enumerate(frames) if f.phase is Phase.TRANSFER]
+    assert held, "never grasped the moving object"
+    frame, i = held[-1]
+    target = np.array(moving(i * DT_S)) + [0.06, -0.09, 0.0]
+    assert np.linalg.norm(frame.left - target) < 0.02
+
+
+def test_mid_reach_pause_stops_the_hands() -> None:
+    receiver = ReactiveReceiver(ReceiverParams(mid_reach_pause_s=0.4, max_handovers=1))
+    frames = run(receiver, 4.0)
+    reach = np.array([f.left for f in frames if f.phase is Phase.REACH])
+    speed = np.linalg.norm(np.diff(reach, axis=0), axis=1) / DT_S
+    middle = speed[len(speed) // 4 : 3 * len(speed) // 4]
+    assert middle.min() < 0.01 < speed.max()
+
+
+def test_same_seed_same_motion_and_varied_receivers() -> None:
+    params = varied_receiver_params(seed=7, count=4)
+    assert params == varied_receiver_params(seed=7, count=4)
+    assert params != varied_receiver_params(seed=8, count=4)
+    ranges = ReceiverRanges()
+    assert all(ranges.height_m[0] <= p.height_m <= ranges.height_m[1] for p in params)
+    a = run(ReactiveReceiver(params[0]), 3.0)
+    b = run(ReactiveReceiver(params[0]), 3.0)
+    np.testing.assert_array_equal([f.right for f in a], [f.right for f in b])
+    fixed = varied_receiver_params(seed=7, count=2, pause_between_s=0.25)
+    assert all(p.pause_between_s == 0.25 for p in fixed)
+
+
+def test_invalid_parameters_and_time_raise() -> None:
+    with pytest.raises(ConfigError, match="height_m"):
+        ReceiverParams(height_m=2.5)
+    with pytest.raises(ConfigError, match="arm_span_m"):
+        ReceiverParams(height_m=1.7, arm_span_m=1.2)
+    assert ReceiverParams(height_m=1.8).arm_span_m == 1.8
+    receiver = ReactiveReceiver()
+    receiver.next_frame(1.0)
+    with pytest.raises(ContractError, match="backwards"):
+        receiver.next_frame(0.5)
