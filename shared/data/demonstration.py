@@ -65,3 +65,23 @@ def _frozen(arr: NDArray) -> NDArray:
     arr = np.array(arr, copy=True)
     arr.setflags(write=False)
     return arr
+
+
+def resample(demo: Demonstration, rate_hz: float) -> Demonstration:
+    """The same handover on a uniform grid at ``rate_hz`` (linear positions, nearest phase).
+
+    Training and evaluation run at the model's rate, not the capture's 120 fps.
+    """
+    if not rate_hz > 0:
+        raise ValueError("rate_hz must be positive")
+    t_new = np.arange(0.0, float(demo.time_s[-1]) + 1e-9, 1.0 / rate_hz)
+    interp = {
+        f: np.stack([np.interp(t_new, demo.time_s, getattr(demo, f)[:, k]) for k in range(3)], axis=1)
+        for f in TRAJECTORY_FIELDS
+    }
+    nearest = np.clip(np.searchsorted(demo.time_s, t_new - 0.5 / demo.rate_hz), 0, len(demo) - 1)
+    return Demonstration(
+        name=demo.name, giver=demo.giver, receiver=demo.receiver, object_name=demo.object_name,
+        time_s=t_new, phase=demo.phase[nearest], rate_hz=rate_hz, giver_height_m=demo.giver_height_m,
+        receiver_height_m=demo.receiver_height_m, source=demo.source, **interp,
+    )

@@ -53,7 +53,9 @@ assert set(_MARKER_PARENTS) == set(C.MARKERS)
 
 @dataclass(frozen=True)
 class SynthConfig:
-    """What to generate. The first pair does every object; later pairs are held-out pairs."""
+    """What to generate. The first pair does every object ``repetitions`` times (the
+    paper's training set) plus the ``single`` takes; later pairs, meant to be held out,
+    do ``held_out_objects`` objects once (all when None)."""
 
     objects: tuple[str, ...] = tuple(BIMANUAL_OBJECTS)
     repetitions: int = 2
@@ -108,7 +110,7 @@ def write_synthetic_dataset(
             rng.choice(cfg.objects, size=min(cfg.held_out_objects, len(cfg.objects)), replace=False))
         reps = cfg.repetitions if p == 0 else 1
         plan += [(giver_id, receiver_id, "double", str(o), reps) for o in objects]
-        plan += [(giver_id, receiver_id, "single", o, 1) for o in cfg.single_objects]
+        plan += [(giver_id, receiver_id, "single", o, 1) for o in cfg.single_objects if p == 0]
     files: list[Path] = []
     handovers = 0
     for done, (giver_id, receiver_id, kind, obj_name, reps) in enumerate(plan, start=1):

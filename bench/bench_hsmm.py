@@ -1,0 +1,117 @@
+"""Benchmark: online HSMM planner step time and memory versus sequence length, next to a
+reference that recomputes the batch forward over the whole history each step, plus the
+training time on the shipped set. Writes bench/results/hsmm.json.
+
+Run: python bench/bench_hsmm.py
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import sys
+import tempfile
+import time
+import tracemalloc
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from shared.data import load_dataset, resample  # noqa: E402
+from shared.learning import HsmmPlanner, OnlineFeatures, PlannerInput, forward, load_model, train  # noqa: E402
+
+LENGTHS = (100, 1000, 10000)
+TIMED_STEPS = 200
+REFERENCE_REPEATS = 3
+
+
+def _stream(demos, rate_hz: float, n: int) -> list[PlannerInput]:  # type: ignore[no-untyped-def]
+    """n observations: held-out handovers played back to back (robot hands from the human)."""
+    frames = []
+    for d in (resample(x, rate_hz) for x in demos):
+        frames += [PlannerInput(0.0, d.receiver_left[t], d.receiver_right[t], d.giver_left[t], d.giver_right[t], d.object[t])
+                   for t in range(len(d))]
+    return [frames[i % len(frames)] for i in range(n)]
+
+
+def _percentiles_us(samples_ns: list[int]) -> dict[str, float]:
+    arr = np.array(samples_ns) / 1e3
+    return {"p50_us": float(np.percentile(arr, 50)), "p99_us": float(np.percentile(arr, 99))}
+
+
+def bench_online(model, stream: list[PlannerInput]) -> list[dict[str, float]]:  # type: ignore[no-untyped-def]
+    rows = []
+    for n in LENGTHS:
+        planner = HsmmPlanner(model)
+        times = []
+        for i, obs in enumerate(stream[:n]):
+            t0 = time.perf_counter_ns()
+            planner.step(obs)
+            if i >= n - TIMED_STEPS:
+                times.append(time.perf_counter_ns() - t0)
+        tracemalloc.start()
+        planner.reset()
+        for obs in stream[:50]:
+            planner.step(obs)
+        base = tracemalloc.get_traced_memory()[0]
+        for obs in stream[50:n]:
+            planner.step(obs)
+        grown = tracemalloc.get_traced_memory()[0] - base
+        tracemalloc.stop()
+        rows.append({"steps": n, **_percentiles_us(times), "state_bytes": planner.state_bytes,
+                     "traced_growth_bytes_after_warmup": int(grown)})
+    return rows
+
+
+def bench_reference(model, stream: list[PlannerInput]) -> list[dict[str, float]]:  # type: ignore[no-untyped-def]
+    """Step cost of recomputing the batch forward over all t observations (grows with t)."""
+    marginal = model.hsmm.marginal(model.input_dims)
+    table = marginal.duration_table(model.rate_hz)
+    features = OnlineFeatures(model.layout, model.rate_hz, model.dist_ref_m)
+    feats = [features.step(o.receiver_left, o.receiver_right, o.robot_left, o.robot_right, o.object) for o in stream]
+    log_b = marginal.log_emission(model.normaliser.apply(np.array(feats), model.input_dims))
+    rows = []
+    for n in LENGTHS:
+        times = []
+        for _ in range(REFERENCE_REPEATS):
+            t0 = time.perf_counter_ns()
+            forward(marginal, log_b[:n], table)
+            times.append(time.perf_counter_ns() - t0)
+        rows.append({"steps": n, **_percentiles_us(times), "history_bytes": int(log_b[:n].nbytes)})
+    return rows
+
+
+def main() -> dict[str, object]:
+    model_path = ROOT / "models" / "hsmm" / "default.npz"
+    model = load_model(model_path)
+    demos, _ = load_dataset(ROOT / "data" / "demos", pairs=("P09_P10", "P11_P12"))
+    stream = _stream(demos, model.rate_hz, max(LENGTHS))
+    online = bench_online(model, stream)
+    reference = bench_reference(model, stream)
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        report = train(ROOT / "data" / "demos", Path(tmp) / "m.npz")
+        train_s = time.perf_counter() - t0
+    result = {
+        "machine": {"python": platform.python_version(), "platform": platform.platform(), "processor": platform.processor(),
+                    "cpu_count": os.cpu_count(), "numpy": np.__version__},
+        "model": {"path": str(model_path.relative_to(ROOT)), "rate_hz": model.rate_hz, "states": model.hsmm.n_states,
+                  "duration_steps_D": model.hsmm.marginal(model.input_dims).duration_table(model.rate_hz).max_steps,
+                  "input_dim": model.layout.input_dim},
+        "online_step": online,
+        "reference_full_recompute_step": reference,
+        "training": {"seconds_including_load": train_s, "demonstrations": report.n_demonstrations,
+                     "fit_seconds_reported": report.training_time_s},
+    }
+    out = ROOT / "bench" / "results" / "hsmm.json"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(result, indent=2) + "\n", encoding="utf-8")
+    return result
+
+
+if __name__ == "__main__":
+    print(json.dumps(main(), indent=2))

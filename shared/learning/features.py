@@ -1,0 +1,174 @@
+"""Feature vectors for the HSMM: what the model sees (input) and what it predicts (output).
+
+Default input (15-D), one reading of the paper's "15-dimensional": receiver left/right
+hand positions (6), receiver left/right hand velocities (6) and three distances (3):
+giver-hands-centre <-> receiver-hands-centre, object <-> giver-hands-centre,
+object <-> receiver-hands-centre, each minus the mean mid-transfer distance learned from
+training (the run-time reference the paper leaves implicit). Output (6-D): giver
+left/right hand velocities in m/s. Velocities are taken by a causal Savitzky-Golay
+differentiator so the online step object reproduces the batch features exactly.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.signal import savgol_filter
+
+from shared.data.demonstration import Demonstration
+
+BLOCK_DIMS: dict[str, int] = {"receiver_pos": 6, "receiver_vel": 6, "distances": 3, "giver_pos": 6}
+"""Input blocks a layout may name, with their sizes."""
+OUTPUT_DIM = 6
+"""Output block: giver (robot) left then right hand velocity, m/s."""
+
+
+@dataclass(frozen=True)
+class FeatureLayout:
+    """Which input blocks, in order; the output is always the giver's hand velocities."""
+
+    inputs: tuple[str, ...] = ("receiver_pos", "receiver_vel", "distances")
+    velocity_window_s: float = 0.2
+
+    def __post_init__(self) -> None:
+        unknown = [b for b in self.inputs if b not in BLOCK_DIMS]
+        if unknown or not self.inputs or len(set(self.inputs)) != len(self.inputs):
+            raise ValueError(f"input blocks must be distinct names from {sorted(BLOCK_DIMS)}, got {self.inputs}")
+        if not self.velocity_window_s > 0:
+            raise ValueError("velocity_window_s must be positive")
+
+    @property
+    def input_dim(self) -> int:
+        return sum(BLOCK_DIMS[b] for b in self.inputs)
+
+    def window_samples(self, rate_hz: float) -> int:
+        """Differentiator window at a given rate (at least 3 samples for a quadratic fit)."""
+        return max(3, int(round(self.velocity_window_s * rate_hz)))
+
+    def to_dict(self) -> dict[str, object]:
+        return {"inputs": list(self.inputs), "input_dim": self.input_dim, "output": "giver_vel",
+                "output_dim": OUTPUT_DIM, "velocity_window_s": self.velocity_window_s}
+
+
+@dataclass(frozen=True)
+class Normaliser:
+    """Per-dimension z-score over the joint [input, output] vector, stored with the model."""
+
+    mean: NDArray[np.float64]
+    std: NDArray[np.float64]
+
+    def __post_init__(self) -> None:
+        if self.mean.shape != self.std.shape or self.mean.ndim != 1 or np.any(self.std <= 0):
+            raise ValueError("mean and std must be 1-D of equal length with std > 0")
+
+    @classmethod
+    def fit(cls, data: NDArray[np.float64], floor: float = 1e-6) -> Normaliser:
+        return cls(data.mean(axis=0), np.maximum(data.std(axis=0), floor))
+
+    def apply(self, x: NDArray[np.float64], dims: slice | NDArray[np.int64] = slice(None)) -> NDArray[np.float64]:
+        return (x - self.mean[dims]) / self.std[dims]
+
+    def invert(self, z: NDArray[np.float64], dims: slice | NDArray[np.int64] = slice(None)) -> NDArray[np.float64]:
+        return z * self.std[dims] + self.mean[dims]
+
+
+def causal_derivative_coefficients(window: int) -> NDArray[np.float64]:
+    """FIR weights c_k (k = 0 newest) of the slope of a quadratic fitted to the last
+    ``window`` samples, evaluated at the newest one: v_t = rate * sum_k c_k x_{t-k}."""
+    lags = -np.arange(window, dtype=float)
+    vander = np.stack([np.ones(window), lags, lags**2], axis=1)
+    return np.linalg.pinv(vander)[1]
+
+
+def causal_velocity(x: NDArray[np.float64], rate_hz: float, window: int) -> NDArray[np.float64]:
+    """Batch causal velocity of (T, n) signals; the start is padded with the first sample,
+    exactly as the online differentiator fills its buffer."""
+    coef = causal_derivative_coefficients(window)
+    padded = np.concatenate([np.repeat(x[:1], window - 1, axis=0), x], axis=0)
+    out = np.zeros_like(x, dtype=float)
+    for k, c in enumerate(coef):
+        out += c * padded[window - 1 - k : window - 1 - k + len(x)]
+    return out * rate_hz
+
+
+def distances(giver_mid: NDArray[np.float64], receiver_mid: NDArray[np.float64],
+              obj: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(..., 3): giver<->receiver hand centres, object<->giver, object<->receiver (m)."""
+    return np.stack([np.linalg.norm(giver_mid - receiver_mid, axis=-1), np.linalg.norm(obj - giver_mid, axis=-1),
+                     np.linalg.norm(obj - receiver_mid, axis=-1)], axis=-1)
+
+
+def mid_transfer_distances(demo: Demonstration) -> NDArray[np.float64]:
+    """The three distances at the middle frame of the demonstration's transfer phase."""
+    idx = np.flatnonzero(demo.phase == 1)
+    i = int(idx[len(idx) // 2])
+    g = 0.5 * (demo.giver_left[i] + demo.giver_right[i])
+    r = 0.5 * (demo.receiver_left[i] + demo.receiver_right[i])
+    return distances(g, r, demo.object[i])
+
+
+def _blocks(layout: FeatureLayout, receiver_pos: NDArray[np.float64], receiver_vel: NDArray[np.float64],
+            giver_pos: NDArray[np.float64], obj: NDArray[np.float64], dist_ref_m: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Assemble input blocks; positions are (..., 6) = left xyz then right xyz."""
+    g_mid = 0.5 * (giver_pos[..., :3] + giver_pos[..., 3:])
+    r_mid = 0.5 * (receiver_pos[..., :3] + receiver_pos[..., 3:])
+    parts = {"receiver_pos": receiver_pos, "receiver_vel": receiver_vel, "giver_pos": giver_pos,
+             "distances": distances(g_mid, r_mid, obj) - dist_ref_m}
+    return np.concatenate([parts[b] for b in layout.inputs], axis=-1)
+
+
+def input_features(demo: Demonstration, layout: FeatureLayout, dist_ref_m: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(T, input_dim) features of a demonstration at its own rate (batch version)."""
+    receiver = np.concatenate([demo.receiver_left, demo.receiver_right], axis=1)
+    giver = np.concatenate([demo.giver_left, demo.giver_right], axis=1)
+    vel = causal_velocity(receiver, demo.rate_hz, layout.window_samples(demo.rate_hz))
+    return _blocks(layout, receiver, vel, giver, demo.object, dist_ref_m)
+
+
+def output_features(demo: Demonstration, smooth_s: float = 0.1) -> NDArray[np.float64]:
+    """(T, 6) giver hand velocities: forward difference of the smoothed trajectory, so
+    that integrating pos += v*dt from the first pose retraces the (smoothed) demonstration;
+    ``smooth_s`` = 0 disables the smoothing."""
+    giver = np.concatenate([demo.giver_left, demo.giver_right], axis=1)
+    window = max(5, int(round(smooth_s * demo.rate_hz)) | 1)
+    if smooth_s > 0 and window < len(giver):
+        giver = savgol_filter(giver, window, 2, axis=0, mode="interp")
+    vel = np.diff(giver, axis=0) * demo.rate_hz
+    return np.concatenate([vel, vel[-1:]], axis=0)
+
+
+class OnlineFeatures:
+    """Step object computing one input vector per observation, equal to the batch
+    :func:`input_features`; state is a fixed window of recent receiver positions."""
+
+    def __init__(self, layout: FeatureLayout, rate_hz: float, dist_ref_m: NDArray[np.float64]) -> None:
+        if not rate_hz > 0:
+            raise ValueError("rate_hz must be positive")
+        self.layout = layout
+        self.rate_hz = rate_hz
+        self.dist_ref_m = np.asarray(dist_ref_m, dtype=float)
+        self._coef = causal_derivative_coefficients(layout.window_samples(rate_hz))
+        self._window = np.zeros((len(self._coef), 6))
+        self._started = False
+
+    def reset(self) -> None:
+        self._started = False
+
+    @property
+    def state_bytes(self) -> int:
+        return int(self._window.nbytes)
+
+    def step(self, receiver_left: NDArray[np.float64], receiver_right: NDArray[np.float64],
+             giver_left: NDArray[np.float64], giver_right: NDArray[np.float64], obj: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Input features for this sample (all arguments (3,) metres, robot world frame)."""
+        receiver = np.concatenate([receiver_left, receiver_right])
+        if not self._started:
+            self._window[:] = receiver
+            self._started = True
+        self._window[1:] = self._window[:-1]
+        self._window[0] = receiver
+        vel = self._coef @ self._window * self.rate_hz
+        return _blocks(self.layout, receiver, vel, np.concatenate([giver_left, giver_right]), np.asarray(obj, float),
+                       self.dist_ref_m)

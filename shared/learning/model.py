@@ -1,0 +1,94 @@
+"""A trained handover model and its file format (.npz of arrays + one JSON string; no pickle)."""
+
+from __future__ import annotations
+
+import json
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from shared.errors import ModelError
+from shared.learning.features import OUTPUT_DIM, FeatureLayout, Normaliser
+from shared.learning.hsmm import HsmmParams
+
+MODEL_FORMAT = "handover-hsmm"
+MODEL_VERSION = 1
+STATE_NAMES = ("reach", "transfer", "retreat")
+_ARRAYS = ("init", "transition", "means", "covs", "duration_mean_s", "duration_std_s")
+
+
+@dataclass(frozen=True)
+class TrainedModel:
+    """HSMM over normalised [input, output] features plus what the features need at run
+    time: layout, normaliser, mid-transfer distance references, training rate."""
+
+    hsmm: HsmmParams
+    layout: FeatureLayout
+    normaliser: Normaliser
+    dist_ref_m: NDArray[np.float64]
+    rate_hz: float
+    card: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        joint = self.layout.input_dim + OUTPUT_DIM
+        if self.hsmm.dim != joint or self.normaliser.mean.shape != (joint,):
+            raise ModelError(f"model dimension {self.hsmm.dim} does not match layout {self.layout.inputs} "
+                             f"(expects {joint} = {self.layout.input_dim} inputs + {OUTPUT_DIM} outputs)")
+        if np.shape(self.dist_ref_m) != (3,) or not self.rate_hz > 0:
+            raise ModelError("dist_ref_m must have 3 values and rate_hz be positive")
+
+    @property
+    def input_dims(self) -> NDArray[np.int64]:
+        return np.arange(self.layout.input_dim)
+
+    @property
+    def output_dims(self) -> NDArray[np.int64]:
+        return np.arange(self.layout.input_dim, self.layout.input_dim + OUTPUT_DIM)
+
+
+def save_model(model: TrainedModel, path: str | Path) -> Path:
+    """Write the .npz; the model card (``model.card``) goes into it as JSON as well."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    meta = {"format": MODEL_FORMAT, "version": MODEL_VERSION, "layout": model.layout.to_dict(),
+            "rate_hz": model.rate_hz, "card": model.card}
+    arrays = {name: getattr(model.hsmm, name) for name in _ARRAYS}
+    with path.open("wb") as fh:
+        np.savez(fh, **arrays, norm_mean=model.normaliser.mean, norm_std=model.normaliser.std,
+                 dist_ref_m=model.dist_ref_m, meta_json=np.array(json.dumps(meta)))
+    return path
+
+
+def load_model(path: str | Path) -> TrainedModel:
+    """Read a model written by :func:`save_model`; ModelError says what is wrong."""
+    path = Path(path)
+    if not path.is_file():
+        raise ModelError(f"{path}: model file not found")
+    try:
+        with np.load(path, allow_pickle=False) as npz:
+            data = {k: npz[k] for k in npz.files}
+    except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
+        raise ModelError(f"{path}: not a readable model .npz ({exc})") from exc
+    needed = (*_ARRAYS, "norm_mean", "norm_std", "dist_ref_m", "meta_json")
+    missing = [k for k in needed if k not in data]
+    if missing:
+        raise ModelError(f"{path}: missing arrays {missing}")
+    try:
+        meta = json.loads(str(data["meta_json"]))
+    except json.JSONDecodeError as exc:
+        raise ModelError(f"{path}: corrupt metadata ({exc})") from exc
+    if meta.get("format") != MODEL_FORMAT or meta.get("version") != MODEL_VERSION:
+        raise ModelError(f"{path}: format {meta.get('format')!r} v{meta.get('version')!r} is not "
+                         f"{MODEL_FORMAT!r} v{MODEL_VERSION}")
+    try:
+        layout_meta = meta["layout"]
+        layout = FeatureLayout(tuple(layout_meta["inputs"]), float(layout_meta["velocity_window_s"]))
+        hsmm = HsmmParams(*(data[k] for k in _ARRAYS))
+        return TrainedModel(hsmm, layout, Normaliser(data["norm_mean"], data["norm_std"]), data["dist_ref_m"],
+                            float(meta["rate_hz"]), meta.get("card", {}))
+    except (KeyError, TypeError, ValueError) as exc:
+        raise ModelError(f"{path}: incompatible model ({exc})") from exc

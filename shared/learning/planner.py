@@ -1,0 +1,179 @@
+"""Online step objects that turn receiver observations into the robot's next hand positions.
+
+Both planners are bus-free and deterministic and share one small interface, so the
+service, the evaluation and the tests drive them identically. They assume one call per
+sample at ``rate_hz`` (``time_s`` is carried through, not used for dt).
+
+Missing data (NaN or None) never raises: a non-finite receiver hand is replaced by its
+last finite value (before any, the planner holds the robot still and reports the prior
+phase); a non-finite robot hand by the planner's own last prediction; a missing object
+by the midpoint of the robot's hands (the robot holds it until the receiver takes it).
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from shared.learning.baseline import StraightLineController
+from shared.learning.features import OnlineFeatures
+from shared.learning.forward import OnlineForward
+from shared.learning.gmr import GmrRegressor
+from shared.learning.model import TrainedModel
+
+
+def _vec3(value: object, name: str, allow_none: bool = False) -> NDArray[np.float64] | None:
+    if value is None and allow_none:
+        return None
+    arr = np.asarray(value, dtype=float)
+    if arr.shape != (3,):
+        raise ValueError(f"{name} must have shape (3,), got {arr.shape}")
+    return arr
+
+
+@dataclass(frozen=True)
+class PlannerInput:
+    """One observation, metres in the robot world frame. NaN marks a missing value."""
+
+    time_s: float
+    receiver_left: NDArray[np.float64]
+    receiver_right: NDArray[np.float64]
+    robot_left: NDArray[np.float64]
+    robot_right: NDArray[np.float64]
+    object: NDArray[np.float64] | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("receiver_left", "receiver_right", "robot_left", "robot_right"):
+            object.__setattr__(self, name, _vec3(getattr(self, name), name))
+        object.__setattr__(self, "object", _vec3(self.object, "object", allow_none=True))
+
+
+@dataclass(frozen=True)
+class PlannerOutput:
+    """Predicted next hand positions (m), their velocities (m/s) and phase probabilities
+    (reach, transfer, retreat)."""
+
+    time_s: float
+    left: NDArray[np.float64]
+    right: NDArray[np.float64]
+    velocity_left: NDArray[np.float64]
+    velocity_right: NDArray[np.float64]
+    phase: NDArray[np.float64]
+
+
+class Planner(ABC):
+    """The step interface both controllers implement."""
+
+    rate_hz: float
+
+    @abstractmethod
+    def reset(self) -> None:
+        """Forget everything; the next step starts a new handover."""
+
+    @abstractmethod
+    def step(self, obs: PlannerInput) -> PlannerOutput:
+        """Consume one observation, return the next hand targets."""
+
+
+class _HoldLast:
+    """Replaces non-finite vectors by the last finite one seen (None before any)."""
+
+    def __init__(self) -> None:
+        self.value: NDArray[np.float64] | None = None
+
+    def __call__(self, v: NDArray[np.float64] | None) -> NDArray[np.float64] | None:
+        if v is not None and np.all(np.isfinite(v)):
+            self.value = v
+        return self.value
+
+
+class _PlannerBase(Planner):
+    """Shared missing-data handling; subclasses provide the velocity law."""
+
+    def __init__(self, rate_hz: float, n_states: int, prior: NDArray[np.float64]) -> None:
+        if not rate_hz > 0:
+            raise ValueError("rate_hz must be positive")
+        self.rate_hz = rate_hz
+        self._prior = prior
+        self._n_states = n_states
+        self.reset()
+
+    def reset(self) -> None:
+        self._held = {k: _HoldLast() for k in ("rl", "rr", "left", "right")}
+        self._last_phase = self._prior.copy()
+
+    def step(self, obs: PlannerInput) -> PlannerOutput:
+        rl, rr = self._held["rl"](obs.receiver_left), self._held["rr"](obs.receiver_right)
+        left, right = self._held["left"](obs.robot_left), self._held["right"](obs.robot_right)
+        zero = np.zeros(3)
+        if left is None or right is None:
+            nan = np.full(3, np.nan)
+            return PlannerOutput(obs.time_s, nan, nan, zero, zero, self._last_phase.copy())
+        if rl is None or rr is None:
+            return PlannerOutput(obs.time_s, left, right, zero, zero, self._last_phase.copy())
+        obj = obs.object if obs.object is not None and np.all(np.isfinite(obs.object)) else 0.5 * (left + right)
+        v_left, v_right, phase = self._velocities(rl, rr, left, right, obj)
+        dt_s = 1.0 / self.rate_hz
+        next_left, next_right = left + v_left * dt_s, right + v_right * dt_s
+        self._held["left"](next_left)
+        self._held["right"](next_right)
+        self._last_phase = phase
+        return PlannerOutput(obs.time_s, next_left, next_right, v_left, v_right, phase)
+
+    @abstractmethod
+    def _velocities(self, rl: NDArray[np.float64], rr: NDArray[np.float64], left: NDArray[np.float64],
+                    right: NDArray[np.float64], obj: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """(velocity_left, velocity_right, phase) for finite inputs."""
+
+
+class HsmmPlanner(_PlannerBase):
+    """Features -> online HSMM forward over the input marginal -> GMR velocities -> clamp."""
+
+    def __init__(self, model: TrainedModel, rate_hz: float | None = None, max_speed_mps: float = 1.2) -> None:
+        self.model = model
+        rate = model.rate_hz if rate_hz is None else rate_hz
+        self.max_speed_mps = max_speed_mps
+        self._features = OnlineFeatures(model.layout, rate, model.dist_ref_m)
+        self._forward = OnlineForward(model.hsmm.marginal(model.input_dims), rate)
+        self._gmr = GmrRegressor.from_joint(model.hsmm.means, model.hsmm.covs, model.input_dims, model.output_dims)
+        super().__init__(rate, model.hsmm.n_states, model.hsmm.init)
+
+    def reset(self) -> None:
+        super().reset()
+        self._features.reset()
+        self._forward.reset()
+
+    @property
+    def state_bytes(self) -> int:
+        """Memory held between steps (bounded: independent of how long it has run)."""
+        return self._features.state_bytes + self._forward.state_bytes
+
+    def _velocities(self, rl, rr, left, right, obj):  # type: ignore[no-untyped-def]
+        x = self._features.step(rl, rr, left, right, obj)
+        z = self.model.normaliser.apply(x, self.model.input_dims)
+        h = self._forward.step(self._forward.params.log_emission(z))
+        v = self.model.normaliser.invert(self._gmr.predict(z, h), self.model.output_dims)
+        return self._clamp(v[:3]), self._clamp(v[3:]), h
+
+    def _clamp(self, v: NDArray[np.float64]) -> NDArray[np.float64]:
+        speed = float(np.linalg.norm(v))
+        return v if speed <= self.max_speed_mps else v * (self.max_speed_mps / speed)
+
+
+class BaselinePlanner(_PlannerBase):
+    """Straight toward the receiver's hands (robot left -> receiver right); phase is
+    reach until both hands are at the standoff, then transfer (it has no retreat)."""
+
+    def __init__(self, rate_hz: float, speed_limit_mps: float = 0.5, standoff_m: float = 0.15) -> None:
+        self.controller = StraightLineController(speed_limit_mps, standoff_m)
+        super().__init__(rate_hz, 3, np.array([1.0, 0.0, 0.0]))
+
+    def _velocities(self, rl, rr, left, right, obj):  # type: ignore[no-untyped-def]
+        dt_s = 1.0 / self.rate_hz
+        v_left = (self.controller.next_position(left, rr, dt_s) - left) / dt_s
+        v_right = (self.controller.next_position(right, rl, dt_s) - right) / dt_s
+        arrived = self.controller.arrived(left, rr) and self.controller.arrived(right, rl)
+        return v_left, v_right, np.array([0.0, 1.0, 0.0]) if arrived else np.array([1.0, 0.0, 0.0])

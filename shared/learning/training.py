@@ -1,0 +1,148 @@
+"""Train the default handover model from a dataset folder and write model + model card."""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from shared.data.dataset import LoadOptions, LoadSummary, load_dataset
+from shared.data.demonstration import Demonstration, resample
+from shared.errors import DatasetError
+from shared.learning.features import FeatureLayout, Normaliser, input_features, mid_transfer_distances, output_features
+from shared.learning.fitting import FitOptions, fit_em, fit_supervised
+from shared.learning.forward import forward
+from shared.learning.model import STATE_NAMES, TrainedModel, save_model
+
+TrainProgress = Callable[[str, float], None]
+"""Called as ``progress(stage, fraction_done)``."""
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """Everything that shapes a model; recorded in its card."""
+
+    rate_hz: float = 30.0
+    layout: FeatureLayout = field(default_factory=FeatureLayout)
+    fit: FitOptions = field(default_factory=FitOptions)
+    em_iterations: int = 0
+    train_pairs: tuple[str, ...] | None = None
+    load: LoadOptions = field(default_factory=LoadOptions)
+
+    def __post_init__(self) -> None:
+        if not self.rate_hz > 0 or self.em_iterations < 0:
+            raise ValueError("rate_hz must be > 0 and em_iterations >= 0")
+
+
+@dataclass(frozen=True)
+class TrainReport:
+    """Where the model went and how the fit went."""
+
+    model_path: Path
+    card_path: Path
+    train_pairs: tuple[str, ...]
+    held_out_pairs: tuple[str, ...]
+    n_demonstrations: int
+    log_likelihood_per_frame: float
+    train_phase_accuracy: float
+    training_time_s: float
+    summary: LoadSummary
+
+
+def choose_train_pairs(demos: list[Demonstration], requested: tuple[str, ...] | None) -> tuple[str, ...]:
+    """The requested pairs, else the pair with most demonstrations (the paper used one pair)."""
+    pairs = sorted({d.pair for d in demos})
+    if requested is not None:
+        unknown = [p for p in requested if p not in pairs]
+        if unknown:
+            raise DatasetError(f"train pairs {unknown} not in dataset; available: {pairs}")
+        return tuple(requested)
+    counts = {p: sum(d.pair == p for d in demos) for p in pairs}
+    return (max(pairs, key=lambda p: (counts[p], -pairs.index(p))),)
+
+
+def fit_model(demos: list[Demonstration], config: TrainConfig) -> tuple[TrainedModel, dict[str, Any]]:
+    """Fit on already-loaded demonstrations; returns the model and fit diagnostics."""
+    at_rate = [resample(d, config.rate_hz) for d in demos]
+    dist_ref_m = np.mean([mid_transfer_distances(d) for d in at_rate], axis=0)
+    joint = [np.hstack([input_features(d, config.layout, dist_ref_m), output_features(d)]) for d in at_rate]
+    normaliser = Normaliser.fit(np.concatenate(joint))
+    sequences = [normaliser.apply(j) for j in joint]
+    labels = [d.phase for d in at_rate]
+    hsmm = fit_supervised(sequences, labels, config.rate_hz, config.fit)
+    em_history: list[float] = []
+    if config.em_iterations:
+        hsmm, em_history = fit_em(hsmm, sequences, config.rate_hz, config.em_iterations, config.fit)
+    model = TrainedModel(hsmm, config.layout, normaliser, dist_ref_m, config.rate_hz)
+    marginal = hsmm.marginal(model.input_dims)
+    table_joint, table_in = hsmm.duration_table(config.rate_hz), marginal.duration_table(config.rate_hz)
+    ll = sum(forward(hsmm, hsmm.log_emission(s), table_joint).log_likelihood for s in sequences)
+    hits = sum(int(np.sum(forward(marginal, marginal.log_emission(s[:, model.input_dims]), table_in)
+                          .state_probabilities.argmax(axis=1) == lab)) for s, lab in zip(sequences, labels))
+    n_frames = sum(len(s) for s in sequences)
+    return model, {"log_likelihood": ll, "log_likelihood_per_frame": ll / n_frames,
+                   "train_phase_accuracy": hits / n_frames, "frames": n_frames, "em_log_likelihood": em_history}
+
+
+def train(dataset_dir: str | Path, out_path: str | Path, config: TrainConfig | None = None,
+          progress: TrainProgress | None = None) -> TrainReport:
+    """Load ``dataset_dir``, fit on the training pairs, write ``out_path`` (.npz) and the
+    model card (same name, .json). Pairs not trained on are listed as held out."""
+    cfg = config or TrainConfig()
+    started = time.perf_counter()
+    report = progress or (lambda stage, frac: None)
+    report("load", 0.0)
+    demos, summary = load_dataset(dataset_dir, options=cfg.load)
+    if not demos:
+        raise DatasetError(f"no usable demonstration under {dataset_dir}:\n{summary.describe()}")
+    train_pairs = choose_train_pairs(demos, cfg.train_pairs)
+    used = [d for d in demos if d.pair in train_pairs]
+    held_out = tuple(sorted({d.pair for d in demos} - set(train_pairs)))
+    report("fit", 0.3)
+    model, diag = fit_model(used, cfg)
+    elapsed = time.perf_counter() - started
+    card = _card(model, cfg, dataset_dir, used, train_pairs, held_out, summary, diag, elapsed)
+    model = TrainedModel(model.hsmm, model.layout, model.normaliser, model.dist_ref_m, model.rate_hz, card)
+    out_path = Path(out_path)
+    save_model(model, out_path)
+    card_path = out_path.with_suffix(".json")
+    card_path.write_text(json.dumps(card, indent=2) + "\n", encoding="utf-8")
+    report("done", 1.0)
+    return TrainReport(out_path, card_path, train_pairs, held_out, len(used), diag["log_likelihood_per_frame"],
+                       diag["train_phase_accuracy"], elapsed, summary)
+
+
+def _card(model: TrainedModel, cfg: TrainConfig, dataset_dir: str | Path, used: list[Demonstration],
+          train_pairs: tuple[str, ...], held_out: tuple[str, ...], summary: LoadSummary,
+          diag: dict[str, Any], elapsed_s: float) -> dict[str, Any]:
+    hsmm = model.hsmm
+    names = STATE_NAMES if hsmm.n_states == len(STATE_NAMES) else tuple(f"state{i}" for i in range(hsmm.n_states))
+    return {
+        "model": "explicit-duration HSMM + GMR, giver hand velocities from receiver features",
+        "rate_hz": cfg.rate_hz,
+        "states": list(names),
+        "features": {**model.layout.to_dict(),
+                     "input_blocks": {"receiver_pos": "receiver L/R hand position (m)",
+                                      "receiver_vel": "receiver L/R hand velocity, causal Savitzky-Golay (m/s)",
+                                      "distances": "giver<->receiver hand centres, object<->giver, object<->receiver "
+                                                   "minus dist_ref_m (m)",
+                                      "giver_pos": "giver (robot) L/R hand position (m)"},
+                     "dist_ref_m": model.dist_ref_m.round(4).tolist(),
+                     "dist_ref": "mean over training demonstrations of the distances at the middle transfer frame",
+                     "normalisation": "z-score per joint dimension (mean/std stored in the .npz)"},
+        "hsmm": {"init": hsmm.init.round(4).tolist(), "transition": hsmm.transition.round(4).tolist(),
+                 "duration_mean_s": hsmm.duration_mean_s.round(4).tolist(),
+                 "duration_std_s": hsmm.duration_std_s.round(4).tolist(),
+                 "covariance": f"full, ridge {cfg.fit.cov_reg} (normalised units)"},
+        "data": {"dataset": str(dataset_dir), "train_pairs": list(train_pairs), "held_out_pairs": list(held_out),
+                 "demonstrations": [d.name for d in used], "n_demonstrations": len(used),
+                 "files_skipped": [r.path for r in summary.skipped], "files_ignored": len(summary.ignored)},
+        "fit": {"method": "supervised from phase labels" + (f" + {cfg.em_iterations} EM iterations" if cfg.em_iterations else ""),
+                **{k: (round(v, 4) if isinstance(v, float) else v) for k, v in diag.items()},
+                "training_time_s": round(elapsed_s, 3)},
+    }

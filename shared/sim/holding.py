@@ -1,0 +1,104 @@
+"""A joint posture in which the two hands hold an object of a given grip width.
+
+The simulator must be able to start a handover on its own (``reset`` without ``q0``),
+so it needs the robot *already holding* the object: TCPs at ``center +- (0, w/2, 0)``,
+approach axes pointing at each other and finger axes vertical (so a pinch closes on
+the object's top and bottom faces). Solved per arm by damped least squares on the
+simulator's own kinematics (the generated URDF), starting from the project's rest
+posture. This is a setup helper, not the pipeline's IK.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from shared.errors import ConfigError
+from shared.robot import rest_posture
+from shared.sim.scene import Scene
+
+_UP = np.array([0.0, 0.0, 1.0])
+_DAMPING = 1e-2
+_MAX_ITERS = 300
+_POSITION_TOL_M = 1e-4
+_AXIS_TOL = 1e-3
+_ACCEPT_POSITION_M = 2e-3
+_ACCEPT_AXIS = 0.05  # |sin| of the remaining axis misalignment (about 3 degrees)
+_J7_SEEDS_RAD = (0.0, 0.5 * np.pi, -0.5 * np.pi)
+
+
+def _skew(v: np.ndarray) -> np.ndarray:
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+def _tcp_task(
+    model: mujoco.MjModel, data: mujoco.MjData, body: int, target_m: np.ndarray, approach: np.ndarray, dofs: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Stacked error and the matrix J with J dq = error for a Gauss-Newton step.
+
+    Position error is target - p (rate -J_p dq). Axis errors are ``a x t``, whose rate
+    with da = w x a is skew(t) skew(a) J_w dq, so their rows enter with a minus sign.
+    The finger-axis error ``y x up`` vanishes for y = +-up: either finger order is fine.
+    """
+    jacp = np.zeros((3, model.nv))
+    jacr = np.zeros((3, model.nv))
+    mujoco.mj_jacBody(model, data, jacp, jacr, body)
+    rot = data.xmat[body].reshape(3, 3)
+    z_axis, y_axis = rot[:, 2], rot[:, 1]
+    error = np.concatenate([target_m - data.xpos[body], np.cross(z_axis, approach), np.cross(y_axis, _UP)])
+    jr = jacr[:, dofs]
+    jac = np.vstack([jacp[:, dofs], -_skew(approach) @ _skew(z_axis) @ jr, -_skew(_UP) @ _skew(y_axis) @ jr])
+    return error, jac
+
+
+def _solve_arm(
+    scene: Scene, data: mujoco.MjData, q_seed: np.ndarray, side: int, target_m: np.ndarray, approach: np.ndarray
+) -> tuple[np.ndarray, float, float]:
+    """Damped least squares for one arm: (q of that arm, position error m, axis error)."""
+    model, index = scene.model, scene.index
+    cols = slice(7 * side, 7 * side + 7)
+    dofs = index.arm_dof_adr[cols]
+    q = q_seed.copy()
+    for _ in range(_MAX_ITERS):
+        data.qpos[index.arm_qpos_adr] = q
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_comPos(model, data)
+        error, jac = _tcp_task(model, data, index.tcp_bodies[side], target_m, approach, dofs)
+        if np.linalg.norm(error[:3]) < _POSITION_TOL_M and np.linalg.norm(error[3:]) < _AXIS_TOL:
+            break
+        step = jac.T @ np.linalg.solve(jac @ jac.T + _DAMPING**2 * np.eye(9), error)
+        q[cols] = np.clip(q[cols] + step, index.arm_lower_rad[cols], index.arm_upper_rad[cols])
+    return q[cols], float(np.linalg.norm(error[:3])), float(np.linalg.norm(error[3:]))
+
+
+def holding_posture(scene: Scene, *, grip_width_m: float, center_m: np.ndarray) -> np.ndarray:
+    """q (14,) with the TCPs ``grip_width_m`` apart along y around ``center_m``.
+
+    The rest posture mirrors the left arm into the right one, and a mirrored Panda hand
+    is turned 90 degrees about its approach axis; so each arm is also tried with
+    joint 7 turned by +-90 degrees and the best solution is kept.
+    Raises ConfigError when the hold is out of reach (the error names the residual).
+    """
+    data = mujoco.MjData(scene.model)
+    center = np.asarray(center_m, dtype=float)
+    offset = np.array([0.0, 0.5 * grip_width_m, 0.0])
+    tasks = ((center + offset, np.array([0.0, -1.0, 0.0])), (center - offset, np.array([0.0, 1.0, 0.0])))
+    q = rest_posture()
+    for side, (target, approach) in enumerate(tasks):
+        best: tuple[np.ndarray, float, float] | None = None
+        for turn_rad in _J7_SEEDS_RAD:
+            seed = q.copy()
+            seed[7 * side + 6] += turn_rad
+            found = _solve_arm(scene, data, seed, side, target, approach)
+            if best is None or found[1] + 0.1 * found[2] < best[1] + 0.1 * best[2]:
+                best = found
+        assert best is not None
+        q_arm, position_err_m, axis_err = best
+        if position_err_m > _ACCEPT_POSITION_M or axis_err > _ACCEPT_AXIS:
+            raise ConfigError(
+                f"no holding posture for grip width {grip_width_m:.3f} m at {center.round(3).tolist()}: "
+                f"{('left', 'right')[side]} TCP misses by {position_err_m * 1e3:.1f} mm, "
+                f"axis error {axis_err:.3f}; move SimConfig.hold_center_m closer"
+            )
+        q[7 * side : 7 * side + 7] = q_arm
+    return q

@@ -1,0 +1,96 @@
+"""Training on the shipped set, the model file, the planner, and the held-out comparison."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from shared.data import load_dataset
+from shared.errors import ModelError
+from shared.learning import HsmmPlanner, PlannerInput, evaluate, evaluate_model, load_model, rollout, train
+
+DEMOS = Path(__file__).resolve().parents[2] / "data" / "demos"
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory: pytest.TempPathFactory):  # type: ignore[no-untyped-def]
+    out = tmp_path_factory.mktemp("model") / "m.npz"
+    return train(DEMOS, out), out
+
+
+def test_train_writes_model_and_card(trained) -> None:  # type: ignore[no-untyped-def]
+    report, path = trained
+    assert report.train_pairs == ("P07_P08",) and report.n_demonstrations == 20
+    assert set(report.held_out_pairs) == {"P09_P10", "P11_P12"}
+    card = json.loads(path.with_suffix(".json").read_text())
+    assert card["features"]["input_dim"] == 15 and card["features"]["inputs"] == ["receiver_pos", "receiver_vel", "distances"]
+    assert card["data"]["train_pairs"] == ["P07_P08"] and card["rate_hz"] == 30.0
+    assert report.train_phase_accuracy > 0.85
+    model = load_model(path)
+    assert model.card["data"]["held_out_pairs"] == card["data"]["held_out_pairs"]
+    assert model.hsmm.dim == 21 and np.all(model.hsmm.duration_mean_s > 0.2)
+
+
+def test_hsmm_beats_baseline_on_held_out_pairs(trained, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+    _, path = trained
+    result = evaluate(DEMOS, path, out_dir=tmp_path, max_plots=1)
+    assert result["pairs"] == ["P09_P10", "P11_P12"]
+    # Measured on the shipped set: HSMM ~0.09 m RMSE / 0.05 m DTW vs baseline ~0.30 / 0.20.
+    assert result["hsmm"]["rmse_m"] < result["baseline"]["rmse_m"] - 0.1
+    assert result["hsmm"]["dtw_m"] < result["baseline"]["dtw_m"] - 0.08
+    assert result["phase_accuracy"] > 0.8
+    assert Path(result["plots"][0]).stat().st_size > 10_000
+
+
+def test_planner_at_another_rate_and_with_missing_data(trained) -> None:  # type: ignore[no-untyped-def]
+    _, path = trained
+    model = load_model(path)
+    demos, _ = load_dataset(DEMOS, pairs=("P09_P10",))
+    res30 = evaluate_model(model, demos[:2])
+    fast = HsmmPlanner(model, rate_hz=60.0)
+    from shared.data import resample
+
+    run = rollout(fast, resample(demos[0], 60.0))
+    assert run.phase.argmax(axis=1)[-1] == 2  # ends in retreat at twice the training rate
+    assert res30["hsmm"]["rmse_m"] < 0.15
+    planner = HsmmPlanner(model)
+    size = planner.state_bytes
+    left, right = np.array([0.2, 0.2, 1.0]), np.array([0.2, -0.2, 1.0])
+    before = planner.step(PlannerInput(0.0, [np.nan] * 3, [1.0, 0.2, 1.0], left, right))
+    np.testing.assert_allclose(before.left, left)  # nothing seen yet for one hand: hold still
+    out = planner.step(PlannerInput(0.0, [1.0, -0.2, 1.0], [1.0, 0.2, 1.0], left, right, None))
+    out2 = planner.step(PlannerInput(0.1, [np.nan] * 3, [np.nan] * 3, [np.nan] * 3, [np.nan] * 3, [np.nan] * 3))
+    assert np.all(np.isfinite(out2.left)) and np.isclose(out2.phase.sum(), 1.0)
+    assert np.linalg.norm(out2.left - out.left) < 0.1 and planner.state_bytes == size
+
+
+def test_load_model_errors(tmp_path: Path, trained) -> None:  # type: ignore[no-untyped-def]
+    _, path = trained
+    with pytest.raises(ModelError, match="not found"):
+        load_model(tmp_path / "absent.npz")
+    bad = tmp_path / "bad.npz"
+    bad.write_bytes(b"garbage")
+    with pytest.raises(ModelError, match="not a readable"):
+        load_model(bad)
+    with np.load(path) as npz:
+        arrays = {k: npz[k] for k in npz.files}
+    meta = json.loads(str(arrays["meta_json"]))
+    meta["version"] = 99
+    np.savez(tmp_path / "v99.npz", **{**arrays, "meta_json": np.array(json.dumps(meta))})
+    with pytest.raises(ModelError, match="v99"):
+        load_model(tmp_path / "v99.npz")
+    np.savez(tmp_path / "short.npz", **{k: v for k, v in arrays.items() if k != "covs"})
+    with pytest.raises(ModelError, match="covs"):
+        load_model(tmp_path / "short.npz")
+    meta["version"], meta["layout"]["inputs"] = 1, ["receiver_pos"]
+    np.savez(tmp_path / "layout.npz", **{**arrays, "meta_json": np.array(json.dumps(meta))})
+    with pytest.raises(ModelError, match="does not match layout"):
+        load_model(tmp_path / "layout.npz")
+
+
+def test_shipped_default_model_loads() -> None:
+    model = load_model(DEMOS.parents[1] / "models" / "hsmm" / "default.npz")
+    assert model.card["data"]["train_pairs"] == ["P07_P08"]
