@@ -69,3 +69,15 @@ episode:                 # how the simulated cell runs handovers
   objects: [clothes, book, stool]   # handed over in turn; any of `handover objects`
   timeout_s: 40.0
   clear_distance_m: 0.2  # success once the receiver holds it this far from the robot's hands
+
+mocap:                   # where the receiver's hands come from
+  source: synthetic      # synthetic | replay | natnet
+  varied: true           # a new seeded synthetic person every handover
+  seed: 0
+  receiver_height_m: null   # fix the synthetic receiver's height [m]
+  demo: null             # dataset CSV take for source=replay
+  natnet:                # live OptiTrack (docs/mocap.md)
+    server_address: 127.0.0.1
+    local_address: 0.0.0.0
+    multicast: true
+    stale_after_s: 0.2

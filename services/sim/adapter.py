@@ -19,5 +19,5 @@ def state_message(state: SimState) -> RobotState:
         object=ObjectPose(position=state.object_pos_m.tolist(), quat_wxyz=quat_wxyz.tolist()),
         held_by_robot=list(state.object_held_by_robot),
         held_by_receiver=list(state.object_held_by_receiver),
-        dropped=state.object_dropped,
+        dropped=bool(state.object_dropped),
     )

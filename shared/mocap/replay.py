@@ -38,7 +38,7 @@ class DemonstrationLike(Protocol):
     def object(self) -> NDArray[np.float64]: ...  # (N, 3) [m], NaN where occluded
 
     @property
-    def phase(self) -> Sequence[str]: ...  # (N,) labels; blank where unlabelled
+    def phase(self) -> Sequence[str | int]: ...  # (N,) names or indices 0..2; blank where unlabelled
 
 
 class EndBehaviour(enum.StrEnum):
@@ -79,12 +79,20 @@ def _fill_gaps(time_s: NDArray[np.float64], values: NDArray[np.float64], name: s
     return filled
 
 
-def _phase_labels(labels: Sequence[str], count: int) -> list[Phase | None]:
-    """Map recorded labels to :class:`Phase`; blank or unknown labels become None."""
+def _phase_labels(labels: Sequence[str | int], count: int) -> list[Phase | None]:
+    """Map recorded labels to :class:`Phase`; blank or unknown labels become None.
+
+    Labels are names ("reach", ...) or the loader's indices (0 reach, 1 transfer,
+    2 retreat), so a loaded :class:`~shared.data.Demonstration` replays as is.
+    """
     if len(labels) != count:
         raise DatasetError(f"phase must have {count} labels, got {len(labels)}")
     known = {p.value: p for p in Phase}
-    return [known.get(str(label).strip().lower()) for label in labels]
+    by_index = dict(enumerate((Phase.REACH, Phase.TRANSFER, Phase.RETREAT)))
+    return [
+        by_index.get(int(label)) if isinstance(label, (int, np.integer)) else known.get(str(label).strip().lower())
+        for label in labels
+    ]
 
 
 class DemonstrationReplay(MocapSource):

@@ -1,0 +1,105 @@
+"""mocap: the receiver's hands onto the bus, from a synthetic person, a replay or OptiTrack.
+
+Publishes ``mocap/receiver`` at the control rate. The synthetic reactive
+receiver sees the object through ``robot/state`` (it reaches for the object
+where it is and lets the robot's release end its hold); with ``varied`` it is a
+new, seeded person at every ``event/handover_start``. Stale or missing frames
+are counted and not published: downstream services then hold, rather than act
+on old positions.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import time
+from typing import Any
+
+HELP = "receiver hands: synthetic reactive receiver (default), demo replay or OptiTrack NatNet -> mocap/receiver"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--source", choices=("synthetic", "replay", "natnet"), default=None)
+    parser.add_argument("--receiver-height", type=float, default=None, metavar="M",
+                        help="synthetic receiver's height in metres (default: varied 1.55-1.95)")
+    parser.add_argument("--seed", type=int, default=None, help="seed of the varied receivers")
+    parser.add_argument("--demo", default=None, metavar="FILE", help="dataset CSV take to replay")
+    parser.add_argument("--natnet-server", default=None, metavar="ADDR", help="Motive host")
+
+
+def _config(tree: dict[str, Any], args: argparse.Namespace):
+    from services.mocap.sources import MocapConfig
+    from shared.config import section
+
+    config = section(tree, "mocap", MocapConfig)
+    flags = {
+        "source": args.source or ("replay" if args.demo else None),
+        "receiver_height_m": args.receiver_height,
+        "seed": args.seed,
+        "demo": args.demo,
+    }
+    config = dataclasses.replace(config, **{k: v for k, v in flags.items() if v is not None})
+    if args.natnet_server:
+        natnet = dataclasses.replace(config.natnet, server_address=args.natnet_server)
+        config = dataclasses.replace(config, source="natnet", natnet=natnet)
+    return config
+
+
+def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from services.mocap.sources import build_source
+    from shared.contract import Event, ReceiverHands, RobotState
+    from shared.mocap import ObjectObservation
+    from shared.config import section
+    from shared.runtime import ControlConfig, service_node
+
+    config = _config(tree, args)
+    period_s = section(tree, "control", ControlConfig).period_s
+    index = 0
+    source = build_source(config, index)
+    half_width_m: float | None = None
+    observation: ObjectObservation | None = None
+    with service_node("mocap", tree) as node:
+        node.subscribe(RobotState)
+        node.subscribe(Event, "handover_start")
+        publish = node.publisher(ReceiverHands)
+        next_tick_s = time.monotonic()
+        try:
+            while not node.stop.is_set():
+                while (remaining_s := next_tick_s - time.monotonic()) > 0:
+                    received = node.receive(timeout_s=remaining_s)
+                    if received is None:
+                        break
+                    match received.message:
+                        case Event(detail=detail):
+                            grip_width_m = (detail or {}).get("grip_width_m")
+                            half_width_m = grip_width_m / 2 if isinstance(grip_width_m, float) else None
+                            index += 1
+                            if config.source == "synthetic" and config.varied:
+                                source.close()
+                                source = build_source(config, index)
+                        case RobotState(hands=hands, object=pose, held_by_robot=held):
+                            width_m = np.linalg.norm(np.subtract(hands.left, hands.right))
+                            observation = ObjectObservation(
+                                position=pose.position,
+                                half_width_m=min(half_width_m or width_m / 2, 1.0),
+                                released=held is not None and not any(held),
+                            )
+                frame = source.next_frame(time.monotonic(), scene=observation)
+                if frame is None or frame.stale:
+                    node.counters.add("stale_frames" if frame is not None else "no_frame")
+                else:
+                    publish.put(ReceiverHands(
+                        left=frame.left.tolist(),
+                        right=frame.right.tolist(),
+                        object=None if frame.object is None else frame.object.tolist(),
+                        phase=None if frame.phase is None else str(frame.phase),
+                    ))
+                next_tick_s += period_s
+                if time.monotonic() - next_tick_s > period_s:
+                    next_tick_s = time.monotonic()
+        finally:
+            source.close()
+    return 0
+

@@ -1,0 +1,71 @@
+"""Building the mocap service's source from configuration and flags."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from shared.errors import ConfigError, DatasetError
+from shared.mocap import (
+    DemonstrationReplay,
+    MocapSource,
+    NatNetClient,
+    NatNetClientConfig,
+    ReactiveReceiver,
+    ReceiverParams,
+    ReplayConfig,
+    varied_receiver_params,
+)
+
+SOURCES = ("synthetic", "replay", "natnet")
+
+
+@dataclass(frozen=True)
+class MocapConfig:
+    """Which source feeds ``mocap/receiver``, and its parameters.
+
+    synthetic: the reactive receiver; ``varied`` draws a new person per handover
+        (seeded), ``receiver_height_m`` fixes the height (arm span = height).
+    replay: the receiver of a demonstration file in the dataset's CSV layout, looped.
+    natnet: a live OptiTrack Motive server (see docs/mocap.md for rigid body names).
+    """
+
+    source: str = "synthetic"
+    varied: bool = True
+    seed: int = 0
+    receiver_height_m: float | None = None
+    demo: str | None = None
+    natnet: NatNetClientConfig = field(default_factory=NatNetClientConfig)
+
+    def __post_init__(self) -> None:
+        if self.source not in SOURCES:
+            raise ConfigError(f"mocap.source={self.source!r}; valid: {', '.join(SOURCES)}")
+        if self.source == "replay" and not self.demo:
+            raise ConfigError("mocap.source=replay needs a demonstration file (--demo FILE)")
+
+
+def receiver_params(config: MocapConfig, index: int) -> ReceiverParams:
+    """The synthetic receiver of handover ``index``: varied per handover, or one fixed person."""
+    fixed: dict[str, object] = {}
+    if config.receiver_height_m is not None:
+        fixed = {"height_m": config.receiver_height_m, "arm_span_m": config.receiver_height_m}
+    if config.varied:
+        return varied_receiver_params(config.seed + index, 1, **fixed)[0]
+    return ReceiverParams(seed=config.seed + index, **fixed)
+
+
+def build_source(config: MocapConfig, index: int = 0) -> MocapSource:
+    """A fresh source for handover ``index``."""
+    if config.source == "synthetic":
+        return ReactiveReceiver(receiver_params(config, index))
+    if config.source == "replay":
+        from shared.data import load_take
+
+        demonstrations, _ = load_take(Path(config.demo))
+        if not demonstrations:
+            raise DatasetError(f"{config.demo} holds no usable handover")
+        chosen = demonstrations[index % len(demonstrations)]
+        return DemonstrationReplay(chosen, ReplayConfig(at_end="loop"))
+    client = NatNetClient(config.natnet)
+    client.connect()
+    return client
