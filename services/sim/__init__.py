@@ -6,7 +6,9 @@ receiver's hands to the newest ``mocap/receiver`` frame and publishes
 ``event/handover_start``, judges each handover and announces
 ``event/handover_end`` (succeeded, dropped or timed out), then starts the next.
 Without fresh commands the arms hold their last targets, as a real position
-controller would.
+controller would. Commands that descend from mocap frames older than the
+current handover (``origin`` before its start) are still in flight from the
+previous one and are ignored: acting on them would yank the new object.
 """
 
 from __future__ import annotations
@@ -51,17 +53,18 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
         announce_start = node.publisher(Event, "handover_start")
         announce_end = node.publisher(Event, "handover_end")
 
-        def start(index: int) -> EpisodeMonitor:
+        def start(index: int) -> tuple[EpisodeMonitor, float]:
             name = next(objects)
             state = simulator.reset(name)
+            started_stamp_s = time.time()
             announce_start.put(Event(kind="handover_start", detail={
                 "index": index, "object": name, "grip_width_m": simulator.obj.grip_width_m,
             }))
             LOG.info("handover %d: %s", index, name)
-            return EpisodeMonitor(episode, index=index, object_name=name, start=state)
+            return EpisodeMonitor(episode, index=index, object_name=name, start=state), started_stamp_s
 
         index = 0
-        monitor = start(index)
+        monitor, started_stamp_s = start(index)
         next_tick_s = time.monotonic()
         while not node.stop.is_set():
             while (remaining_s := next_tick_s - time.monotonic()) > 0:
@@ -69,6 +72,8 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
                 if received is None:
                     break
                 match received.message:
+                    case RobotCommand(origin=origin) if origin < started_stamp_s:
+                        node.counters.add("commands_from_previous_handover")
                     case RobotCommand(q=q, gripper=gripper):
                         simulator.apply_command(q, gripper)
                     case ReceiverHands(left=left, right=right, phase=phase):
@@ -80,7 +85,7 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
                 announce_end.put(Event(kind="handover_end", detail=report.detail()))
                 LOG.info("handover %d %s after %.1f s", report.index, report.outcome, report.duration_s)
                 index += 1
-                monitor = start(index)
+                monitor, started_stamp_s = start(index)
             next_tick_s += period_s
             if time.monotonic() - next_tick_s > period_s:
                 node.counters.add("overruns")
