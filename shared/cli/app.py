@@ -16,7 +16,7 @@ EXIT_ERROR = 2
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from shared.cli import bus_tools, learning_tools, recording_tools, run
+    from shared.cli import bus_tools, demo, learning_tools, recording_tools, run
 
     parser = argparse.ArgumentParser(
         prog="handover",
@@ -27,6 +27,7 @@ def build_parser() -> argparse.ArgumentParser:
     bus_tools.add_commands(subparsers)
     recording_tools.add_commands(subparsers)
     learning_tools.add_commands(subparsers)
+    demo.add_command(subparsers)
     return parser
 
 

@@ -1,0 +1,113 @@
+"""``handover demo``: the main job. A whole cell on loopback hands objects to simulated people.
+
+It starts the router and every service as separate processes (as compose
+does), watches the bus like an external tool, and when the requested number
+of handovers has ended writes ``summary.json``, ``report.png``, each
+service's log, and on request an MCAP recording.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+CONTROLLERS = ("hsmm", "baseline")
+STARTUP_S = 90.0
+
+
+def add_command(subparsers: argparse._SubParsersAction) -> None:
+    demo = subparsers.add_parser("demo", help="run a whole simulated cell on loopback and report")
+    demo.add_argument("--handovers", type=int, default=3, help="how many handovers to run")
+    demo.add_argument("--controller", choices=CONTROLLERS, default="hsmm")
+    demo.add_argument("--receiver-height", type=float, default=None, metavar="M",
+                      help="receiver height in metres (default: a varied person each handover)")
+    demo.add_argument("--seed", type=int, default=0, help="seed of the varied receivers")
+    demo.add_argument("--objects", default=None, help="comma-separated objects (default: episode.objects)")
+    demo.add_argument("--record", type=Path, default=None, metavar="FILE", help="also write an MCAP recording")
+    demo.add_argument("--out", type=Path, default=None, help="run folder (default: runs/demo-<time>)")
+    demo.add_argument("--config", type=Path, default=None, help="configuration file for every service")
+    demo.add_argument("--json", action="store_true", help="print only the JSON summary on stdout")
+    demo.set_defaults(handler=demo_command)
+
+
+def demo_command(args: argparse.Namespace) -> int:
+    from shared.bus import BusConfig, open_client_session
+    from shared.config import REPO_ROOT, load_config
+    from shared.demo.cell import CellError, LocalCell
+    from shared.demo.monitor import CellMonitor
+    from shared.demo.report import write_report
+    from shared.demo.summary import summarize
+    from shared.episode import EpisodeConfig
+    from shared.config import section
+
+    if args.handovers < 1:
+        raise CellError(f"--handovers must be >= 1, got {args.handovers}")
+    out = args.out or REPO_ROOT / "runs" / time.strftime("demo-%Y%m%d-%H%M%S")
+    tree = load_config(args.config)
+    timeout_s = section(tree, "episode", EpisodeConfig).timeout_s
+    cell = LocalCell(log_dir=out / "logs", extra_args=("--config", str(args.config)) if args.config else ())
+    mocap_args = ["--seed", str(args.seed)]
+    if args.receiver_height is not None:
+        mocap_args += ["--receiver-height", str(args.receiver_height)]
+    progress = _progress(args.handovers)
+    monitor = session = None
+    try:
+        cell.start_router()
+        session = open_client_session(BusConfig.from_tree({**tree, "cell": cell.cell, "bus": {
+            **(tree.get("bus") or {}), "connect": [cell.endpoint]}}))
+        monitor = CellMonitor(session, cell.cell)
+        if args.record:
+            cell.start("recorder", "--out", str(args.record))
+        cell.start("sim", *(["--objects", args.objects] if args.objects else []))
+        cell.start("mocap", *mocap_args)
+        cell.start(args.controller)
+        cell.start("grip")
+        cell.start("ik")
+        deadline = time.monotonic() + STARTUP_S + args.handovers * (timeout_s + 10.0)
+        while (done := monitor.count("handover_end")) < args.handovers:
+            cell.check_alive()
+            progress.update(done - progress.n)
+            if time.monotonic() > deadline:
+                raise CellError(f"only {done} of {args.handovers} handovers ended in time; logs in {out / 'logs'}")
+            time.sleep(0.5)
+        progress.update(args.handovers - progress.n)
+    finally:
+        progress.close()
+        exit_codes = cell.stop()
+        if monitor is not None:
+            monitor.close()
+        if session is not None:
+            session.close()
+    summary = summarize(monitor.trace, requested=args.handovers, controller=args.controller,
+                        recording=str(args.record) if args.record else None)
+    report = write_report(monitor.trace, out / "report.png",
+                          title=f"{args.handovers} handovers, {args.controller} controller")
+    summary.update(report=str(report) if report else None, run_folder=str(out), exit_codes=exit_codes)
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        _print_table(summary)
+    return 0
+
+
+def _progress(total: int):
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc="handovers", unit=" handover", file=sys.stderr)
+
+
+def _print_table(summary: dict) -> None:
+    print(f"{'#':>3} {'object':<10} {'outcome':<10} {'duration [s]':>12} {'hold width err max [mm]':>24}")
+    for row in summary["per_handover"]:
+        print(f"{row['index']:>3} {row['object']:<10} {row['outcome']:<10} {row['duration_s']:>12.2f}"
+              f" {row['robot_hold_width_error_max_m'] * 1000:>24.3f}")
+    latency = summary["latency_ms"]
+    print(f"\n{summary['succeeded']}/{summary['handovers']} succeeded, {summary['dropped']} dropped "
+          f"({summary['controller']}); end-to-end latency p50 {latency['p50']} ms, p99 {latency['p99']} ms")
+    print(f"summary: {summary['run_folder']}/summary.json   report: {summary['report']}")
+    if summary["recording"]:
+        print(f"recording: {summary['recording']}")

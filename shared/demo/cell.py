@@ -1,0 +1,91 @@
+"""A whole cell on this machine: the router and every service as separate processes.
+
+Processes, not forks (Zenoh sessions do not survive ``fork()``). Each
+service's log goes to a file of its own in the run folder, so a failure can be
+read afterwards, and a service that dies early is reported with the end of its
+log instead of a silent hang.
+"""
+
+from __future__ import annotations
+
+import signal
+import socket
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from shared.config import REPO_ROOT
+from shared.errors import HandoverError
+
+
+class CellError(HandoverError):
+    """A service of the local cell failed to start or died."""
+
+
+def free_tcp_endpoint() -> str:
+    """A loopback endpoint nobody listens on, so a demo never collides with a running cell."""
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return f"tcp/127.0.0.1:{probe.getsockname()[1]}"
+
+
+@dataclass
+class LocalCell:
+    """Starts services with ``python -m services.<name>`` against one router."""
+
+    log_dir: Path
+    cell: str = "demo"
+    endpoint: str = field(default_factory=free_tcp_endpoint)
+    extra_args: tuple[str, ...] = ()
+    processes: dict[str, subprocess.Popen] = field(default_factory=dict)
+
+    def start_router(self) -> None:
+        self._spawn("router", ["--listen", self.endpoint])
+        host, port = self.endpoint.split("/", 1)[1].rsplit(":", 1)
+        deadline = time.monotonic() + 15.0
+        while time.monotonic() < deadline:
+            self.check_alive()
+            with socket.socket() as probe:
+                if probe.connect_ex((host, int(port))) == 0:
+                    return
+            time.sleep(0.05)
+        raise CellError(f"the router did not listen on {self.endpoint} within 15 s")
+
+    def start(self, name: str, *args: str) -> None:
+        self._spawn(name, ["--connect", self.endpoint, "--cell", self.cell, *self.extra_args, *args])
+
+    def _spawn(self, name: str, args: list[str]) -> None:
+        self.log_dir.mkdir(parents=True, exist_ok=True)
+        log = (self.log_dir / f"{name}.log").open("w")
+        self.processes[name] = subprocess.Popen(
+            [sys.executable, "-m", f"services.{name}", *args],
+            cwd=REPO_ROOT, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+        )
+
+    def check_alive(self) -> None:
+        """Raise with the end of its log if any service has exited."""
+        for name, process in self.processes.items():
+            if process.poll() is not None:
+                tail = (self.log_dir / f"{name}.log").read_text(errors="replace").splitlines()[-15:]
+                raise CellError(
+                    f"service {name} exited with code {process.returncode}; its log ends:\n  "
+                    + "\n  ".join(tail)
+                )
+
+    def stop(self, timeout_s: float = 5.0) -> dict[str, int]:
+        """SIGTERM everyone (services first, router last); returns exit codes."""
+        order = [n for n in self.processes if n != "router"] + (["router"] if "router" in self.processes else [])
+        for name in order:
+            if self.processes[name].poll() is None:
+                self.processes[name].send_signal(signal.SIGTERM)
+        codes = {}
+        for name in order:
+            process = self.processes[name]
+            try:
+                codes[name] = process.wait(timeout=timeout_s)
+            except subprocess.TimeoutExpired:
+                process.kill()
+                codes[name] = process.wait()
+        return codes
