@@ -1,0 +1,66 @@
+"""The demo end to end: success rate and mocap-to-command latency, HSMM vs baseline.
+
+Runs ``handover demo`` for each controller on the same seeded, varied
+receivers, one after the other on this machine, and writes
+bench/results/demo.json. Usage: python bench/bench_demo.py [--handovers 20]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+RESULTS = Path(__file__).resolve().parent / "results" / "demo.json"
+
+
+def run_demo(controller: str, handovers: int, seed: int) -> dict:
+    with tempfile.TemporaryDirectory() as out:
+        started = time.perf_counter()
+        result = subprocess.run(
+            [sys.executable, "-m", "shared.cli", "demo", "--handovers", str(handovers), "--controller",
+             controller, "--seed", str(seed), "--out", out, "--json"],
+            capture_output=True, text=True, check=False,
+        )
+        wall_s = time.perf_counter() - started
+    if result.returncode != 0:
+        raise SystemExit(f"demo with {controller} failed:\n{result.stderr[-2000:]}")
+    summary = json.loads(result.stdout)
+    durations = [row["duration_s"] for row in summary["per_handover"]]
+    return {
+        "handovers": summary["handovers"],
+        "succeeded": summary["succeeded"],
+        "dropped": summary["dropped"],
+        "timed_out": summary["timed_out"],
+        "success_rate": summary["succeeded"] / summary["handovers"],
+        "latency_ms": summary["latency_ms"],
+        "grip_width_err_mm": summary["grip_width_err_mm"],
+        "handover_duration_s": {"mean": sum(durations) / len(durations), "max": max(durations)},
+        "wall_time_s": round(wall_s, 1),
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--handovers", type=int, default=20)
+    parser.add_argument("--seed", type=int, default=7)
+    args = parser.parse_args()
+    results = {
+        "machine": {"platform": platform.platform(), "python": platform.python_version(),
+                    "cpu_count": __import__("os").cpu_count()},
+        "handovers_per_controller": args.handovers,
+        "seed": args.seed,
+        "controllers": {c: run_demo(c, args.handovers, args.seed) for c in ("hsmm", "baseline")},
+    }
+    RESULTS.parent.mkdir(parents=True, exist_ok=True)
+    RESULTS.write_text(json.dumps(results, indent=2) + "\n", encoding="utf-8")
+    print(json.dumps(results, indent=2))
+
+
+if __name__ == "__main__":
+    main()

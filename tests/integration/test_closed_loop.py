@@ -1,0 +1,50 @@
+"""Full closed-loop handovers: router + every service as separate processes over real Zenoh.
+
+Each case runs ``handover demo`` exactly as the README's main job does, then
+checks what the simulated physics says happened.
+"""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from tests.conftest import run_cli
+
+pytestmark = [pytest.mark.integration, pytest.mark.slow]
+
+
+@pytest.mark.parametrize(
+    ("controller", "height_m"),
+    [("hsmm", 1.55), ("hsmm", 1.95), ("baseline", 1.55), ("baseline", 1.95)],
+)
+def test_closed_loop_handovers_succeed_without_drops(tmp_path, controller, height_m):
+    result = run_cli(
+        "demo", "--handovers", "2", "--controller", controller, "--receiver-height", str(height_m),
+        "--objects", "clothes,book", "--out", str(tmp_path), "--json", timeout_s=400,
+    )
+    assert result.returncode == 0, result.stderr[-3000:]
+    summary = json.loads(result.stdout)
+    assert summary["handovers"] == 2
+    assert summary["succeeded"] == 2, summary["per_handover"]
+    assert summary["dropped"] == 0
+    assert summary["grip_width_err_mm"]["max"] < 1.0, summary["per_handover"]
+    assert summary["latency_ms"]["p50"] is not None
+    assert all(code == 0 for code in summary["exit_codes"].values()), summary["exit_codes"]
+    assert (tmp_path / "report.png").stat().st_size > 10_000
+    assert json.loads((tmp_path / "summary.json").read_text())["succeeded"] == 2
+
+
+def test_demo_records_an_mcap_that_info_can_read(tmp_path):
+    recording = tmp_path / "demo.mcap"
+    result = run_cli("demo", "--handovers", "1", "--record", str(recording), "--out", str(tmp_path),
+                     "--json", timeout_s=300)
+    assert result.returncode == 0, result.stderr[-3000:]
+    assert json.loads(result.stdout)["recording"] == str(recording)
+    info = json.loads(run_cli("info", str(recording), "--json").stdout)
+    channels = info["channels"]
+    for key in ("mocap/receiver", "robot/state", "plan/hands", "plan/grip", "robot/command",
+                "event/handover_end"):
+        assert channels[f"handover/demo/{key}"]["messages"] > 0, key
+        assert channels[f"handover/demo/{key}"]["invalid"] == 0, key

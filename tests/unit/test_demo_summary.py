@@ -1,0 +1,41 @@
+"""The demo's summary is computed from what was seen, in the units it claims."""
+
+import pytest
+
+from shared.contract import Event, GripPlan
+from shared.demo.monitor import Seen, Trace
+from shared.demo.summary import summarize
+
+
+def _end(index: int, outcome: str, max_m: float, mean_m: float) -> Seen:
+    detail = {"index": index, "object": "book", "outcome": outcome, "succeeded": outcome == "succeeded",
+              "dropped": outcome == "dropped", "duration_s": 3.0,
+              "robot_hold_width_error_max_m": max_m, "robot_hold_width_error_mean_m": mean_m}
+    return Seen(0.0, Event(kind="handover_end", detail=detail))
+
+
+def test_summary_counts_outcomes_and_converts_units():
+    trace = Trace()
+    trace.messages["Event"] = [
+        _end(0, "succeeded", 0.0004, 0.0001),
+        _end(1, "dropped", 0.002, 0.001),
+        _end(2, "timed_out", 0.0001, 0.0001),
+    ]
+    trace.messages["GripPlan"] = [
+        Seen(0.0, GripPlan(left=[0, 0.1, 1], right=[0, -0.1, 1], grip=[0, 0.2, 0], status="qp", width_error_m=2e-6))
+    ]
+    trace.latencies_s.extend([0.010, 0.020, 0.030, 0.040])
+    trace.stats["ik"] = {"dropped_invalid": 2}
+    summary = summarize(trace, requested=3, controller="hsmm", recording=None)
+    assert (summary["handovers"], summary["succeeded"], summary["dropped"], summary["timed_out"]) == (3, 1, 1, 1)
+    assert summary["grip_width_err_mm"] == {"max": pytest.approx(2.0), "mean": pytest.approx(0.4)}
+    assert summary["planned_grip_width_err_mm"]["max"] == pytest.approx(0.002)
+    assert summary["latency_ms"]["p50"] == pytest.approx(25.0)
+    assert summary["per_service"] == {"ik": {"dropped_invalid": 2}}
+
+
+def test_summary_of_a_run_that_saw_nothing_has_nulls_not_zeros():
+    summary = summarize(Trace(), requested=2, controller="baseline", recording="x.mcap")
+    assert summary["handovers"] == 0
+    assert summary["grip_width_err_mm"] == {"max": None, "mean": None}
+    assert summary["latency_ms"] == {"p50": None, "p99": None}
