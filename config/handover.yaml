@@ -66,7 +66,7 @@ sim:                     # the MuJoCo cell (see docs/sim.md for every gain)
   drop_height_m: 0.2
 
 episode:                 # how the simulated cell runs handovers
-  objects: [clothes, book, stool]   # handed over in turn; any of `handover objects`
+  objects: [clothes, book, stool]   # handed over in turn: the study objects; any of docs/sim.md
   timeout_s: 40.0
   clear_distance_m: 0.2  # success once the receiver holds it this far from the robot's hands
 

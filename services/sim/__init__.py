@@ -17,7 +17,9 @@ import argparse
 import dataclasses
 import itertools
 import logging
+import os
 import time
+from pathlib import Path
 from typing import Any
 
 HELP = "MuJoCo simulation of both arms, the object and the receiver: robot/command -> robot/state"
@@ -28,9 +30,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--objects", default=None, help="comma-separated objects to hand over in turn (default: episode.objects)"
     )
+    parser.add_argument(
+        "--video", type=Path, default=None, metavar="PATH",
+        help="render offscreen (MUJOCO_GL, default egl): PATH.gif, or a folder of PNG frames",
+    )
+    parser.add_argument("--video-fps", type=float, default=10.0, help="frames per second of --video")
 
 
 def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
+    if args.video is not None:
+        os.environ.setdefault("MUJOCO_GL", "egl")  # read by MuJoCo at import, below
     from services.sim.adapter import state_message
     from shared.config import section
     from shared.contract import Event, ReceiverHands, RobotCommand, RobotState
@@ -46,6 +55,13 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
         episode = dataclasses.replace(episode, objects=tuple(args.objects.split(",")))
     period_s = section(tree, "control", ControlConfig).period_s
     objects = itertools.cycle(episode.objects)
+    video = None
+    if args.video is not None:
+        from shared.sim.render import FrameRecorder
+
+        video = FrameRecorder(simulator, args.video, width=480, height=360, fps=args.video_fps)
+    ticks_per_frame = max(1, round(1.0 / (args.video_fps * period_s)))
+    tick = 0
     with service_node("sim", tree) as node:
         node.subscribe(RobotCommand)
         node.subscribe(ReceiverHands)
@@ -80,6 +96,9 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
                         simulator.set_receiver_hands(left, right, grasping=phase != "idle")
             state = simulator.step(period_s)
             publish_state.put(state_message(state))
+            if video is not None and tick % ticks_per_frame == 0:
+                video.capture()
+            tick += 1
             report = monitor.update(state)
             if report is not None:
                 announce_end.put(Event(kind="handover_end", detail=report.detail()))
@@ -90,4 +109,7 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
             if time.monotonic() - next_tick_s > period_s:
                 node.counters.add("overruns")
                 next_tick_s = time.monotonic()
+    if video is not None:
+        video.close()
+        LOG.info("wrote %d video frames to %s", video.frames, args.video)
     return 0

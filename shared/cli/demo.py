@@ -27,6 +27,7 @@ def add_command(subparsers: argparse._SubParsersAction) -> None:
     demo.add_argument("--seed", type=int, default=0, help="seed of the varied receivers")
     demo.add_argument("--objects", default=None, help="comma-separated objects (default: episode.objects)")
     demo.add_argument("--record", type=Path, default=None, metavar="FILE", help="also write an MCAP recording")
+    demo.add_argument("--video", action="store_true", help="also render <run folder>/handover.gif (offscreen)")
     demo.add_argument("--out", type=Path, default=None, help="run folder (default: runs/demo-<time>)")
     demo.add_argument("--config", type=Path, default=None, help="configuration file for every service")
     demo.add_argument("--json", action="store_true", help="print only the JSON summary on stdout")
@@ -61,7 +62,10 @@ def demo_command(args: argparse.Namespace) -> int:
         monitor = CellMonitor(session, cell.cell)
         if args.record:
             cell.start("recorder", "--out", str(args.record))
-        cell.start("sim", *(["--objects", args.objects] if args.objects else []))
+        sim_args = ["--objects", args.objects] if args.objects else []
+        if args.video:
+            sim_args += ["--video", str(out / "handover.gif")]
+        cell.start("sim", *sim_args)
         cell.start("mocap", *mocap_args)
         cell.start(args.controller)
         cell.start("grip")
@@ -76,7 +80,7 @@ def demo_command(args: argparse.Namespace) -> int:
         progress.update(args.handovers - progress.n)
     finally:
         progress.close()
-        exit_codes = cell.stop()
+        exit_codes = cell.stop(timeout_s=30.0)
         if monitor is not None:
             monitor.close()
         if session is not None:
@@ -85,7 +89,8 @@ def demo_command(args: argparse.Namespace) -> int:
                         recording=str(args.record) if args.record else None)
     report = write_report(monitor.trace, out / "report.png",
                           title=f"{args.handovers} handovers, {args.controller} controller")
-    summary.update(report=str(report) if report else None, run_folder=str(out), exit_codes=exit_codes)
+    summary.update(report=str(report) if report else None, run_folder=str(out), exit_codes=exit_codes,
+                   video=str(out / "handover.gif") if args.video else None)
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
     if args.json:
         print(json.dumps(summary))
