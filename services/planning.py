@@ -24,11 +24,8 @@ def run_planner(service: str, planner: Planner, tree: dict[str, Any]) -> int:
         node.subscribe(RobotState)
         node.subscribe(Event, "handover_start")
         publish = node.publisher(HandsPlan)
-        while not node.stop.is_set():
-            received = node.receive(timeout_s=0.2)
-            if received is None:
-                continue
-            match received.message:
+        for message in node.messages():
+            match message:
                 case Event():
                     planner.reset()
                     state = None

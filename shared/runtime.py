@@ -7,6 +7,7 @@ import logging
 import signal
 import sys
 import threading
+import time
 from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
@@ -49,6 +50,22 @@ def service_node(service: str, tree: dict[str, Any]) -> Iterator[Node]:
             "%s up in cell %s via %s", service, bus.cell, ", ".join(bus.connect)
         )
         yield node
+
+
+class Ticker:
+    """Fixed-rate ticks on the monotonic clock; a late tick re-anchors instead of bunching up."""
+
+    def __init__(self, period_s: float) -> None:
+        self.period_s = period_s
+        self.next_s = time.monotonic()
+
+    def advance(self) -> bool:
+        """Schedule the next tick; True when this one ran more than a period late."""
+        self.next_s += self.period_s
+        if time.monotonic() - self.next_s > self.period_s:
+            self.next_s = time.monotonic()
+            return True
+        return False
 
 
 @dataclass(frozen=True)

@@ -39,11 +39,8 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
         node.subscribe(RobotState)
         node.subscribe(Event, "handover_start")
         publish = node.publisher(RobotCommand)
-        while not node.stop.is_set():
-            received = node.receive(timeout_s=0.2)
-            if received is None:
-                continue
-            match received.message:
+        for message in node.messages():
+            match message:
                 case Event():
                     gripper.reset()
                     state = None

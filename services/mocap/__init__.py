@@ -52,7 +52,7 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
     from shared.contract import Event, ReceiverHands, RobotState
     from shared.mocap import ObjectObservation
     from shared.config import section
-    from shared.runtime import ControlConfig, service_node
+    from shared.runtime import ControlConfig, Ticker, service_node
 
     config = _config(tree, args)
     period_s = section(tree, "control", ControlConfig).period_s
@@ -64,14 +64,11 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
         node.subscribe(RobotState)
         node.subscribe(Event, "handover_start")
         publish = node.publisher(ReceiverHands)
-        next_tick_s = time.monotonic()
+        ticker = Ticker(period_s)
         try:
             while not node.stop.is_set():
-                while (remaining_s := next_tick_s - time.monotonic()) > 0:
-                    received = node.receive(timeout_s=remaining_s)
-                    if received is None:
-                        break
-                    match received.message:
+                for message in node.messages(until_s=ticker.next_s):
+                    match message:
                         case Event(detail=detail):
                             grip_width_m = (detail or {}).get("grip_width_m")
                             half_width_m = grip_width_m / 2 if isinstance(grip_width_m, float) else None
@@ -96,9 +93,8 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
                         object=None if frame.object is None else frame.object.tolist(),
                         phase=None if frame.phase is None else str(frame.phase),
                     ))
-                next_tick_s += period_s
-                if time.monotonic() - next_tick_s > period_s:
-                    next_tick_s = time.monotonic()
+                if ticker.advance():
+                    node.counters.add("overruns")
         finally:
             source.close()
     return 0

@@ -45,7 +45,7 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
     from shared.contract import Event, ReceiverHands, RobotCommand, RobotState
     from shared.episode import EpisodeConfig, EpisodeMonitor
     from shared.robot import MountConfig
-    from shared.runtime import ControlConfig, service_node
+    from shared.runtime import ControlConfig, Ticker, service_node
     from shared.sim import SimConfig, Simulator
 
     mount = dataclasses.replace(section(tree, "robot", MountConfig), collision="mesh")
@@ -81,13 +81,10 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
 
         index = 0
         monitor, started_stamp_s = start(index)
-        next_tick_s = time.monotonic()
+        ticker = Ticker(period_s)
         while not node.stop.is_set():
-            while (remaining_s := next_tick_s - time.monotonic()) > 0:
-                received = node.receive(timeout_s=remaining_s)
-                if received is None:
-                    break
-                match received.message:
+            for message in node.messages(until_s=ticker.next_s):
+                match message:
                     case RobotCommand(origin=origin) if origin < started_stamp_s:
                         node.counters.add("commands_from_previous_handover")
                     case RobotCommand(q=q, gripper=gripper):
@@ -105,10 +102,8 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
                 LOG.info("handover %d %s after %.1f s", report.index, report.outcome, report.duration_s)
                 index += 1
                 monitor, started_stamp_s = start(index)
-            next_tick_s += period_s
-            if time.monotonic() - next_tick_s > period_s:
+            if ticker.advance():
                 node.counters.add("overruns")
-                next_tick_s = time.monotonic()
     if video is not None:
         video.close()
         LOG.info("wrote %d video frames to %s", video.frames, args.video)

@@ -14,6 +14,7 @@ import collections
 import logging
 import threading
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass, replace
 from typing import TypeVar
 
@@ -149,6 +150,20 @@ class Node:
     def declare_raw_subscriber(self, keyexpr: str, callback) -> None:
         """Undecoded samples for observers that keep bytes as they are (the recorder)."""
         self._declared.append(self.session.declare_subscriber(keyexpr, callback))
+
+    def messages(self, *, until_s: float | None = None, poll_s: float = 0.2) -> Iterator[Message]:
+        """The service loop's input: validated messages, oldest first, until the node stops.
+
+        With ``until_s`` (a ``time.monotonic()`` deadline) it also ends at that time,
+        so a fixed-rate service can drain its inbox between ticks.
+        """
+        while not self.stop.is_set():
+            timeout_s = poll_s if until_s is None else until_s - time.monotonic()
+            if timeout_s <= 0:
+                return
+            received = self.receive(timeout_s)
+            if received is not None:
+                yield received.message
 
     def receive(self, timeout_s: float) -> Received | None:
         """The oldest inbox entry, waiting at most ``timeout_s``; None on timeout or stop."""
