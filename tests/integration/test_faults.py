@@ -1,0 +1,57 @@
+"""A dead or silent neighbour: the cell holds still and safe, nothing drops."""
+
+from __future__ import annotations
+
+import signal
+import time
+
+import numpy as np
+import pytest
+
+from shared.bus import BusConfig, open_client_session
+from shared.contract import RobotCommand, RobotState
+from shared.demo.cell import LocalCell
+from shared.demo.monitor import CellMonitor
+from shared.robot import arm_joint_limits, bimanual_urdf
+
+pytestmark = [pytest.mark.integration, pytest.mark.slow]
+
+
+def _wait(predicate, timeout_s: float, what: str) -> None:
+    deadline = time.monotonic() + timeout_s
+    while not predicate():
+        if time.monotonic() > deadline:
+            raise AssertionError(f"timed out waiting for {what}")
+        time.sleep(0.2)
+
+
+def test_robot_holds_the_object_still_when_mocap_dies(tmp_path):
+    cell = LocalCell(log_dir=tmp_path)
+    cell.start_router()
+    session = open_client_session(BusConfig(cell=cell.cell, connect=(cell.endpoint,)))
+    monitor = CellMonitor(session, cell.cell)
+    try:
+        # a receiver that hesitates long enough for the robot to be mid-motion when mocap dies
+        for name, args in (("sim", ["--objects", "dishes"]), ("mocap", ["--receiver-height", "1.75"]),
+                           ("hsmm", []), ("grip", []), ("ik", [])):
+            cell.start(name, *args)
+        _wait(lambda: len(monitor.trace.of(RobotCommand)) > 20, 90, "the first commands")
+        cell.processes["mocap"].send_signal(signal.SIGKILL)
+        killed_s = time.time()
+        time.sleep(4.0)
+        states = [s.message for s in monitor.trace.of(RobotState) if s.received_s > killed_s + 1.0]
+        commands = [s.message for s in monitor.trace.of(RobotCommand) if s.received_s > killed_s + 0.5]
+    finally:
+        monitor.close()
+        session.close()
+        codes = cell.stop()
+    assert len(states) > 50, "the simulator kept publishing"
+    assert not commands, "no new commands without mocap frames"
+    assert not any(s.dropped for s in states)
+    assert all(all(s.held_by_robot) for s in states), "the robot kept its grip"
+    hands = np.array([s.hands.left for s in states])
+    assert np.ptp(hands, axis=0).max() < 0.005, "the arms held still"
+    limits = arm_joint_limits(bimanual_urdf())
+    q = np.array([s.q for s in states])
+    assert np.all(q >= limits.lower - 0.01) and np.all(q <= limits.upper + 0.01)
+    assert all(code == 0 for name, code in codes.items() if name != "mocap"), codes
