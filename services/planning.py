@@ -40,6 +40,7 @@ def run_planner(service: str, planner: Planner, tree: dict[str, Any]) -> int:
                             robot_left=np.array(state.hands.left),
                             robot_right=np.array(state.hands.right),
                             object=np.array(state.object.position),
+                            robot_holds=True if state.held_by_robot is None else any(state.held_by_robot),
                         )
                     )
                     if not (np.all(np.isfinite(output.left)) and np.all(np.isfinite(output.right))):

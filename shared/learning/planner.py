@@ -4,6 +4,15 @@ Both planners are bus-free and deterministic and share one small interface, so t
 service, the evaluation and the tests drive them identically. They assume one call per
 sample at ``rate_hz`` (``time_s`` is carried through, not used for dt).
 
+Each prediction integrates from the planner's *own* previous prediction (as the offline
+rollout does), not from the measured hands: a position-servoed arm lags its command by
+about speed x servo time constant, so re-integrating ``measured + v*dt`` every step would
+move the robot at only a fraction of the planned speed (~dt / 0.1 s = 1/5 at 50 Hz on
+the simulated Panda). The plan a prediction starts from is kept within ``max_lead_m`` of the
+measured hands: the one-QP-per-cycle IK distorts the grip (width, relative hand
+orientation) when its target is farther than it can move in one cycle, and a blocked
+robot re-anchors the plan instead of leaving it behind.
+
 Missing data (NaN or None) never raises: a non-finite receiver hand is replaced by its
 last finite value (before any, the planner holds the robot still and reports the prior
 phase); a non-finite robot hand by the planner's own last prediction; a missing object
@@ -23,6 +32,16 @@ from shared.learning.features import OnlineFeatures
 from shared.learning.forward import OnlineForward
 from shared.learning.gmr import GmrRegressor
 from shared.learning.model import TrainedModel
+
+DEFAULT_MAX_LEAD_M = 0.01
+"""How far the plan may run ahead of the measured hands [m] before the next step's
+``v * dt`` is added. The simulated Panda lags its command by ~speed x 0.1 s, so at 50 Hz
+this allows ~0.2 m/s; the IK (one QP per cycle from the measured joints, joint speed
+limits) reaches targets up to ~2 cm away exactly and farther ones only partly, which
+breaks the grip width by millimetres."""
+STALL_FRACTION = 0.1
+"""The baseline's hands count as met when they close in on the receiver's hands slower
+than this fraction of its speed limit (both are then holding the object, or stuck)."""
 
 
 def _vec3(value: object, name: str, allow_none: bool = False) -> NDArray[np.float64] | None:
@@ -44,6 +63,9 @@ class PlannerInput:
     robot_left: NDArray[np.float64]
     robot_right: NDArray[np.float64]
     object: NDArray[np.float64] | None = None
+    robot_holds: bool = True
+    """False once the robot's grippers have let go of the object (the handover is over for
+    the robot); planners that cannot see release from the hands alone use it."""
 
     def __post_init__(self) -> None:
         for name in ("receiver_left", "receiver_right", "robot_left", "robot_right"):
@@ -91,55 +113,75 @@ class _HoldLast:
 
 
 class _PlannerBase(Planner):
-    """Shared missing-data handling; subclasses provide the velocity law."""
+    """Shared missing-data handling and plan integration; subclasses provide the velocity law."""
 
-    def __init__(self, rate_hz: float, n_states: int, prior: NDArray[np.float64]) -> None:
+    def __init__(self, rate_hz: float, n_states: int, prior: NDArray[np.float64], max_lead_m: float) -> None:
         if not rate_hz > 0:
             raise ValueError("rate_hz must be positive")
+        if not max_lead_m > 0:
+            raise ValueError("max_lead_m must be positive")
         self.rate_hz = rate_hz
+        self.max_lead_m = max_lead_m
         self._prior = prior
         self._n_states = n_states
         self.reset()
 
     def reset(self) -> None:
-        self._held = {k: _HoldLast() for k in ("rl", "rr", "left", "right")}
+        self._held = {k: _HoldLast() for k in ("rl", "rr")}
+        self._plan: dict[str, NDArray[np.float64] | None] = {"left": None, "right": None}
         self._last_phase = self._prior.copy()
+
+    def _robot_hand(self, side: str, measured: NDArray[np.float64]) -> NDArray[np.float64] | None:
+        """Where one robot hand's next prediction starts: the last prediction, pulled back to
+        within ``max_lead_m`` of the measurement (the measurement before any prediction, the
+        prediction when the measurement is missing). The velocity laws see this point too,
+        exactly as in the offline rollout, where plan and robot coincide."""
+        plan = self._plan[side]
+        if not np.all(np.isfinite(measured)):
+            return plan
+        if plan is None:
+            return measured
+        lead = plan - measured
+        dist = float(np.linalg.norm(lead))
+        return plan if dist <= self.max_lead_m else measured + lead * (self.max_lead_m / dist)
 
     def step(self, obs: PlannerInput) -> PlannerOutput:
         rl, rr = self._held["rl"](obs.receiver_left), self._held["rr"](obs.receiver_right)
-        left, right = self._held["left"](obs.robot_left), self._held["right"](obs.robot_right)
+        left, right = self._robot_hand("left", obs.robot_left), self._robot_hand("right", obs.robot_right)
         zero = np.zeros(3)
         if left is None or right is None:
             nan = np.full(3, np.nan)
             return PlannerOutput(obs.time_s, nan, nan, zero, zero, self._last_phase.copy())
         if rl is None or rr is None:
-            return PlannerOutput(obs.time_s, left, right, zero, zero, self._last_phase.copy())
-        obj = obs.object if obs.object is not None and np.all(np.isfinite(obs.object)) else 0.5 * (left + right)
-        v_left, v_right, phase = self._velocities(rl, rr, left, right, obj)
+            v_left, v_right, phase = zero, zero, self._last_phase.copy()
+        else:
+            obj = obs.object if obs.object is not None and np.all(np.isfinite(obs.object)) else 0.5 * (left + right)
+            v_left, v_right, phase = self._velocities(rl, rr, left, right, obj, obs.robot_holds)
         dt_s = 1.0 / self.rate_hz
         next_left, next_right = left + v_left * dt_s, right + v_right * dt_s
-        self._held["left"](next_left)
-        self._held["right"](next_right)
+        self._plan = {"left": next_left, "right": next_right}
         self._last_phase = phase
         return PlannerOutput(obs.time_s, next_left, next_right, v_left, v_right, phase)
 
     @abstractmethod
     def _velocities(self, rl: NDArray[np.float64], rr: NDArray[np.float64], left: NDArray[np.float64],
-                    right: NDArray[np.float64], obj: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+                    right: NDArray[np.float64], obj: NDArray[np.float64],
+                    robot_holds: bool) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """(velocity_left, velocity_right, phase) for finite inputs."""
 
 
 class HsmmPlanner(_PlannerBase):
     """Features -> online HSMM forward over the input marginal -> GMR velocities -> clamp."""
 
-    def __init__(self, model: TrainedModel, rate_hz: float | None = None, max_speed_mps: float = 1.2) -> None:
+    def __init__(self, model: TrainedModel, rate_hz: float | None = None, max_speed_mps: float = 1.2, *,
+                 max_lead_m: float = DEFAULT_MAX_LEAD_M) -> None:
         self.model = model
         rate = model.rate_hz if rate_hz is None else rate_hz
         self.max_speed_mps = max_speed_mps
         self._features = OnlineFeatures(model.layout, rate, model.dist_ref_m)
         self._forward = OnlineForward(model.hsmm.marginal(model.input_dims), rate)
         self._gmr = GmrRegressor.from_joint(model.hsmm.means, model.hsmm.covs, model.input_dims, model.output_dims)
-        super().__init__(rate, model.hsmm.n_states, model.hsmm.init)
+        super().__init__(rate, model.hsmm.n_states, model.hsmm.init, max_lead_m)
 
     def reset(self) -> None:
         super().reset()
@@ -151,7 +193,7 @@ class HsmmPlanner(_PlannerBase):
         """Memory held between steps (bounded: independent of how long it has run)."""
         return self._features.state_bytes + self._forward.state_bytes
 
-    def _velocities(self, rl, rr, left, right, obj):  # type: ignore[no-untyped-def]
+    def _velocities(self, rl, rr, left, right, obj, robot_holds):  # type: ignore[no-untyped-def]
         x = self._features.step(rl, rr, left, right, obj)
         z = self.model.normaliser.apply(x, self.model.input_dims)
         h = self._forward.step(self._forward.params.log_emission(z))
@@ -164,16 +206,37 @@ class HsmmPlanner(_PlannerBase):
 
 
 class BaselinePlanner(_PlannerBase):
-    """Straight toward the receiver's hands (robot left -> receiver right); phase is
-    reach until both hands are at the standoff, then transfer (it has no retreat)."""
+    """Straight toward the receiver's hands (robot left -> receiver right). Phase is reach
+    until both hands are at the standoff or no longer closing in on the receiver's hands
+    (the hands meet on an object too deep for the standoff), then transfer. Once the robot
+    has let go (``PlannerInput.robot_holds`` False) the hands go straight back to where they
+    started after the last reset, phase retreat: chasing the receiver's hands after the
+    handover would only get in the person's way."""
 
-    def __init__(self, rate_hz: float, speed_limit_mps: float = 0.5, standoff_m: float = 0.15) -> None:
+    def __init__(self, rate_hz: float, speed_limit_mps: float = 0.5, standoff_m: float = 0.15, *,
+                 max_lead_m: float = DEFAULT_MAX_LEAD_M) -> None:
         self.controller = StraightLineController(speed_limit_mps, standoff_m)
-        super().__init__(rate_hz, 3, np.array([1.0, 0.0, 0.0]))
+        self._home_controller = StraightLineController(speed_limit_mps, 0.0)
+        super().__init__(rate_hz, 3, np.array([1.0, 0.0, 0.0]), max_lead_m)
 
-    def _velocities(self, rl, rr, left, right, obj):  # type: ignore[no-untyped-def]
+    def reset(self) -> None:
+        super().reset()
+        self._home: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
+        self._last_gaps_m: NDArray[np.float64] | None = None
+
+    def _velocities(self, rl, rr, left, right, obj, robot_holds):  # type: ignore[no-untyped-def]
+        if self._home is None:
+            self._home = (left.copy(), right.copy())
         dt_s = 1.0 / self.rate_hz
+        if not robot_holds:
+            v_left = (self._home_controller.next_position(left, self._home[0], dt_s) - left) / dt_s
+            v_right = (self._home_controller.next_position(right, self._home[1], dt_s) - right) / dt_s
+            return v_left, v_right, np.array([0.0, 0.0, 1.0])
         v_left = (self.controller.next_position(left, rr, dt_s) - left) / dt_s
         v_right = (self.controller.next_position(right, rl, dt_s) - right) / dt_s
+        gaps_m = np.array([np.linalg.norm(rr - left), np.linalg.norm(rl - right)])
+        closing_mps = np.inf if self._last_gaps_m is None else float(np.max(self._last_gaps_m - gaps_m)) / dt_s
+        self._last_gaps_m = gaps_m
         arrived = self.controller.arrived(left, rr) and self.controller.arrived(right, rl)
-        return v_left, v_right, np.array([0.0, 1.0, 0.0]) if arrived else np.array([1.0, 0.0, 0.0])
+        stalled = closing_mps < STALL_FRACTION * self.controller.speed_limit_mps
+        return v_left, v_right, np.array([0.0, 1.0, 0.0]) if arrived or stalled else np.array([1.0, 0.0, 0.0])

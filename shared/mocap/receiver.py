@@ -6,10 +6,18 @@ robot has released it. Its hands aim at grasp points on the object WHERE IT IS,
 with minimum-jerk (bell-shaped speed) motions that re-plan as the object moves,
 limited by the reach of its arms (:mod:`shared.mocap.receiver_body`).
 
-Phases: IDLE (rest, then hesitation) -> REACH -> TRANSFER (holds the grasp
-points until the robot releases or a timeout) -> RETREAT (carries the object
-toward its body) -> IDLE (pause) -> ... until ``max_handovers``. The simulator,
-not this class, decides physical attachment.
+Phases: IDLE (rest, then hesitation) -> REACH -> TRANSFER (holds the object
+until the robot releases or a timeout) -> RETREAT (carries the object toward
+its body) -> IDLE (pause) -> ... until ``max_handovers``. The simulator, not
+this class, decides physical attachment.
+
+Holding: once the object moves *with* the hands (they advance but get no
+closer to their grasp points, within ``contact_tolerance_m``), the hands have
+hold of it, wherever on the object that happened. From then on they keep that
+grip (object + the offsets measured at that moment) instead of aiming at the
+nominal grasp points: a hand attached to the object that kept aiming at
+"object + nominal offset" would drag the object with it and chase its own
+target toward the robot.
 """
 
 from __future__ import annotations
@@ -28,6 +36,8 @@ from shared.mocap.source import MocapFrame, MocapSource, ObjectObservation, Phas
 MIN_MOTION_S = 0.4  # shortest reach/retreat; faster looks robotic
 HAND_LEAD_S = 0.1  # at |handedness| = 1 the dominant hand starts this much earlier
 TRANSFER_HORIZON_S = 0.12  # how tightly the hands follow a held object
+DRAG_PROGRESS_RATIO = 0.5  # a hand closing less than this fraction of its move toward its grasp point drags the object
+MIN_DRAG_STEP_M = 1e-4  # moves shorter than this [m] say nothing about contact
 
 
 @dataclass(frozen=True)
@@ -62,6 +72,9 @@ class ReactiveReceiver(MocapSource):
         self._via_done = self.params.mid_reach_pause_s == 0.0
         self._via_origin = self._hold.copy()  # hand positions when the reach began
         self._carry_offsets = np.zeros((2, 3))
+        self._grip_offsets: NDArray[np.float64] | None = None  # hands - object once they hold it
+        self._last_positions = self._hold.copy()  # hands and grasp points at the previous step
+        self._last_grasp = self._hold.copy()
         self._handovers = 0
         self._abandoned = 0
         self._reachable = True
@@ -99,11 +112,10 @@ class ReactiveReceiver(MocapSource):
         )
         offsets = self.params.grasp.offsets_m(scene.half_width_m)
         grasp = np.stack([scene.position + offsets[0], scene.position + offsets[1]])
-        solution = self.body.solve(grasp[0], grasp[1])
-        self._reachable, self._lean_rad = solution.reachable, solution.lean_rad
-        reach_goal = np.stack([solution.left, solution.right])
-        self._transition(now_s, scene, grasp, reach_goal)
-        goal = self._goal(reach_goal)
+        dragging = self._dragging(grasp)
+        self._transition(now_s, scene, grasp, self._reach_goal(grasp), dragging)
+        held = grasp if self._grip_offsets is None else scene.position + self._grip_offsets
+        goal = self._goal(self._reach_goal(held))
         self._stretch_for_moving_goal(goal)
         for k, hand in enumerate(self._hands):
             target = goal[k] if now_s >= self._start_s[k] else self._hold[k]
@@ -113,17 +125,43 @@ class ReactiveReceiver(MocapSource):
 
     # -- phase logic -------------------------------------------------------------------------
 
+    def _reach_goal(self, targets: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``targets`` (2, 3) brought within the arms' reach (leaning if needed); records reachability."""
+        solution = self.body.solve(targets[0], targets[1])
+        self._reachable, self._lean_rad = solution.reachable, solution.lean_rad
+        return np.stack([solution.left, solution.right])
+
+    def _dragging(self, grasp: NDArray[np.float64]) -> bool:
+        """True when both hands, near their grasp points, moved toward them since the last
+        step but got less than half that much closer: the object moves with the hands, so
+        they have hold of it. (A hand that follows a moving object, or drifts with a moving
+        via point, does not head for its grasp point while it loses ground.)"""
+        positions = np.stack([hand.position for hand in self._hands])
+        before = self._last_grasp - self._last_positions
+        gaps_before = np.linalg.norm(before, axis=1)
+        heading = np.einsum("ij,ij->i", positions - self._last_positions, before) / np.maximum(gaps_before, 1e-9)
+        progress = gaps_before - np.linalg.norm(grasp - positions, axis=1)
+        self._last_positions, self._last_grasp = positions, grasp
+        return bool(
+            np.all(gaps_before <= self.params.contact_tolerance_m)
+            and np.all(heading > MIN_DRAG_STEP_M)
+            and np.all(progress < DRAG_PROGRESS_RATIO * heading)
+        )
+
     def _transition(
-        self, now_s: float, scene: ObjectObservation, grasp: NDArray[np.float64], reach_goal: NDArray[np.float64]
+        self, now_s: float, scene: ObjectObservation, grasp: NDArray[np.float64], reach_goal: NDArray[np.float64],
+        dragging: bool,
     ) -> None:
         elapsed_s = now_s - self._phase_start_s
         if self._phase is Phase.IDLE:
             self._maybe_start_reach(now_s, scene, reach_goal)
         elif self._phase is Phase.REACH:
-            if self._via_done and self._arrived(grasp):
+            if self._via_done and (self._arrived(grasp) or dragging):
                 self._handovers += 1
                 self._enter(Phase.TRANSFER, now_s)
                 self._plan(now_s, reach_goal, TRANSFER_HORIZON_S)
+                if dragging:
+                    self._grip(scene)
             elif scene.released or elapsed_s > self.params.reach_timeout_s:
                 self._abandoned += 1
                 self._start_retreat(now_s, scene)
@@ -133,12 +171,22 @@ class ReactiveReceiver(MocapSource):
         elif self._phase is Phase.TRANSFER:
             if scene.released or elapsed_s >= self.params.hold_timeout_s:
                 self._start_retreat(now_s, scene)
-        elif now_s >= float(np.max(self._end_s)):  # RETREAT done: rest the hands, then pause
+            elif dragging and self._grip_offsets is None:
+                self._grip(scene)
+        elif now_s >= float(np.max(self._end_s)) + self.params.carry_hold_s:  # RETREAT done: rest, pause
             self._enter(Phase.IDLE, now_s)
             rest = np.stack([self.body.rest_left, self.body.rest_right])
             self._plan(now_s, rest, self._reach_duration(rest))
             self._reach_at_s = None
-        self._holding = self._phase is Phase.TRANSFER and self._arrived(grasp)
+        held = grasp if self._grip_offsets is None else scene.position + self._grip_offsets
+        self._holding = self._phase is Phase.TRANSFER and self._arrived(held)
+
+    def _grip(self, scene: ObjectObservation) -> None:
+        """Keep the hands where they are on the object from now on (the new goal is where
+        they are, so it does not count as a goal that moved)."""
+        positions = np.stack([hand.position for hand in self._hands])
+        self._grip_offsets = positions - scene.position
+        self._previous_goal = positions
 
     def _maybe_start_reach(self, now_s: float, scene: ObjectObservation, reach_goal: NDArray[np.float64]) -> None:
         attempts = self._handovers + self._abandoned
@@ -169,6 +217,8 @@ class ReactiveReceiver(MocapSource):
     def _enter(self, phase: Phase, now_s: float) -> None:
         self._phase = phase
         self._phase_start_s = now_s
+        if phase is not Phase.TRANSFER:
+            self._grip_offsets = None
 
     # -- motion ------------------------------------------------------------------------------
 

@@ -56,6 +56,14 @@ class ReceiverParams:
     ``lateral_offset_m`` shifts the person along y. ``handedness`` > 0 makes the
     right hand lead (start earlier by ``handedness * 0.1`` s), < 0 the left.
     ``variability`` jitters speed and hesitation per handover (seeded).
+    ``carry_hold_s``: how long the retreated hands keep the object in front of the chest
+    before resting (a person does not drop what they were just given; the cell needs
+    the object held clear of the robot to count the handover).
+    ``contact_tolerance_m``: within this distance of its grasp points a pair of hands that
+    moves without getting closer is taken to be holding the object (it moves with them).
+    The grasp points do not depend on the object's depth, which the receiver does not
+    know, so palms meet the near face of a deep object up to about half its depth plus
+    half a palm away from them (~0.18 m for the 0.39 m cardboard box).
     """
 
     height_m: float = 1.75
@@ -67,9 +75,11 @@ class ReceiverParams:
     lateral_offset_m: float = 0.0
     handedness: float = 0.0
     pause_between_s: float = 1.0
+    carry_hold_s: float = 0.5
     hold_timeout_s: float = 3.0
     reach_timeout_s: float = 8.0
     arrival_tolerance_m: float = 0.02
+    contact_tolerance_m: float = 0.2
     max_lean_rad: float = math.radians(35.0)
     variability: float = 0.1
     max_handovers: int | None = None
@@ -90,9 +100,11 @@ class ReceiverParams:
         _check_range("lateral_offset_m", self.lateral_offset_m, -0.5, 0.5, "m")
         _check_range("handedness", self.handedness, -1.0, 1.0, "")
         _check_range("pause_between_s", self.pause_between_s, 0.0, 60.0, "s")
+        _check_range("carry_hold_s", self.carry_hold_s, 0.0, 60.0, "s")
         _check_range("hold_timeout_s", self.hold_timeout_s, 0.1, 60.0, "s")
         _check_range("reach_timeout_s", self.reach_timeout_s, 0.5, 60.0, "s")
         _check_range("arrival_tolerance_m", self.arrival_tolerance_m, 0.001, 0.1, "m")
+        _check_range("contact_tolerance_m", self.contact_tolerance_m, self.arrival_tolerance_m, 0.3, "m")
         _check_range("max_lean_rad", self.max_lean_rad, 0.0, math.radians(60.0), "rad")
         _check_range("variability", self.variability, 0.0, 0.5, "")
         _check_range("default_half_width_m", self.default_half_width_m, 0.0, 1.0, "m")

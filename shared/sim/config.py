@@ -44,7 +44,9 @@ class SimConfig:
     drop_height_m / drop_speed_mps: the object counts as dropped when its centre goes
         below drop_height_m, it touches the floor, or nobody holds it and it falls
         faster than drop_speed_mps.
-    hold_center_m: where the default holding posture (no q0 given) puts the object.
+    hold_center_m: where the default holding posture (no q0 given) puts the object: where
+        the human givers of the demonstrations hold it before reaching (~0.29 m in front,
+        ~1.0 m high), so the learnt reach starts from the pose it was learnt from.
     """
 
     timestep_s: float = MAX_TIMESTEP_S
@@ -62,7 +64,7 @@ class SimConfig:
     grip_tolerance_m: float = 0.005
     drop_height_m: float = 0.2
     drop_speed_mps: float = 0.5
-    hold_center_m: Vec3 = (0.40, 0.0, 0.95)
+    hold_center_m: Vec3 = (0.29, 0.0, 1.0)
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.timestep_s) and 0 < self.timestep_s <= MAX_TIMESTEP_S):

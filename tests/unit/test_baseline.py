@@ -34,3 +34,46 @@ def test_planner_pairs_hands_face_to_face_and_holds_on_missing_data() -> None:
     fresh = BaselinePlanner(rate_hz=10.0)
     held = fresh.step(PlannerInput(0.0, [np.nan] * 3, [np.nan] * 3, [0.2, 0.2, 1.0], [0.2, -0.2, 1.0]))
     np.testing.assert_allclose(held.left, [0.2, 0.2, 1.0]) and np.testing.assert_allclose(held.velocity_left, 0.0)
+
+
+def test_goes_back_to_its_start_once_the_robot_has_let_go() -> None:
+    planner = BaselinePlanner(rate_hz=10.0, speed_limit_mps=1.0, standoff_m=0.0)
+    start_left, start_right = np.array([0.2, 0.2, 1.0]), np.array([0.2, -0.2, 1.0])
+    receiver = {"receiver_left": [0.6, -0.2, 1.0], "receiver_right": [0.6, 0.2, 1.0]}
+    out = planner.step(PlannerInput(0.0, robot_left=start_left, robot_right=start_right, **receiver))
+    for i in range(3):
+        out = planner.step(PlannerInput(0.1 * (i + 1), robot_left=out.left, robot_right=out.right, **receiver))
+    assert out.left[0] > 0.5  # chased the receiver's hands while holding
+    for i in range(10):  # the receiver keeps its hands where they are: the robot must not follow
+        out = planner.step(PlannerInput(1.0 + 0.1 * i, robot_left=out.left, robot_right=out.right,
+                                        robot_holds=False, **receiver))
+    np.testing.assert_allclose(out.left, start_left, atol=1e-9)
+    np.testing.assert_allclose(out.right, start_right, atol=1e-9)
+    np.testing.assert_allclose(out.phase, [0.0, 0.0, 1.0])
+
+
+def test_reports_transfer_when_the_hands_stop_closing_in() -> None:
+    planner = BaselinePlanner(rate_hz=10.0, standoff_m=0.05)
+    receiver = {"receiver_left": [0.6, -0.2, 1.0], "receiver_right": [0.6, 0.2, 1.0]}
+    blocked_left, blocked_right = np.array([0.4, 0.2, 1.0]), np.array([0.4, -0.2, 1.0])  # 0.2 m short, stuck
+    phases = [planner.step(PlannerInput(0.1 * i, robot_left=blocked_left, robot_right=blocked_right,
+                                        **receiver)).phase for i in range(3)]
+    np.testing.assert_allclose(phases[0], [1.0, 0.0, 0.0])
+    np.testing.assert_allclose(phases[-1], [0.0, 1.0, 0.0])
+
+
+def test_plan_runs_ahead_of_a_lagging_robot_but_stays_within_the_lead() -> None:
+    """The prediction integrates from the planner's own plan: a position-servoed arm that
+    lags its command must not slow the plan down, and a blocked one must anchor it."""
+    planner = BaselinePlanner(rate_hz=10.0, speed_limit_mps=0.1, standoff_m=0.0, max_lead_m=0.05)
+    receiver = {"receiver_left": [1.0, -0.2, 1.0], "receiver_right": [1.0, 0.2, 1.0]}
+    robot_left, robot_right = np.array([0.2, 0.2, 1.0]), np.array([0.2, -0.2, 1.0])
+    out = planner.step(PlannerInput(0.0, robot_left=robot_left, robot_right=robot_right, **receiver))
+    lagging = planner.step(PlannerInput(0.1, robot_left=robot_left + [0.005, 0, 0], robot_right=robot_right,
+                                        **receiver))
+    np.testing.assert_allclose(lagging.left, [0.22, 0.2, 1.0])  # own plan + v*dt, not measured + v*dt
+    for i in range(10):  # the robot never moves: the plan stays max_lead_m (+ one step) ahead
+        out = planner.step(PlannerInput(0.2 + 0.1 * i, robot_left=robot_left, robot_right=robot_right, **receiver))
+    assert np.linalg.norm(out.left - robot_left) == pytest.approx(0.05 + 0.01)
+    with pytest.raises(ValueError, match="max_lead_m"):
+        BaselinePlanner(rate_hz=10.0, max_lead_m=0.0)

@@ -134,3 +134,34 @@ def test_invalid_parameters_and_time_raise() -> None:
     receiver.next_frame(1.0)
     with pytest.raises(ContractError, match="backwards"):
         receiver.next_frame(0.5)
+
+
+def test_keeps_its_grip_on_an_attached_object_and_retreats_with_it() -> None:
+    """In the simulator the palms attach to the object's near face, short of the nominal
+    grasp points, and the object then moves with the hands. A receiver that kept aiming at
+    object + nominal offset would drag the object toward the robot; it must hold still on
+    the object until the robot releases, then carry it toward its own body (+x)."""
+    receiver = ReactiveReceiver(ReceiverParams(hesitation_s=0.0, variability=0.0, max_handovers=1))
+    start = np.array([0.5, 0.0, 1.1])
+    attach_gap_m = 0.07  # palms touch the near face this far from the nominal grasp points
+    weld: np.ndarray | None = None  # object - hands centre, frozen at contact
+    objects, phases = [], []
+    for i in range(int(4.0 / DT_S)):
+        now_s = i * DT_S
+        hands = 0.5 * (receiver._hands[0].position + receiver._hands[1].position)
+        nominal = start + [0.06, 0.0, 0.0]
+        if weld is None and np.linalg.norm(hands - nominal) <= attach_gap_m:
+            weld = start - hands
+        position = start if weld is None else hands + weld
+        released = weld is not None and now_s >= 2.5
+        frame = receiver.next_frame(now_s, scene=ObjectObservation(position=position, half_width_m=0.15,
+                                                                      released=released))
+        objects.append(position)
+        phases.append(frame.phase)
+    assert weld is not None and receiver.handover_count == 1
+    held = np.array([o for o, p, i in zip(objects, phases, range(len(objects)))
+                     if p is Phase.TRANSFER and i * DT_S < 2.5])
+    assert len(held) > 50
+    assert held[:, 0].min() > start[0] - 0.03  # the hands stop on it, not dragged toward the robot
+    assert np.ptp(held[len(held) // 2 :, 0]) < 0.001  # and then hold still
+    assert objects[-1][0] > start[0] + 0.05  # carried toward the receiver's body
