@@ -5,7 +5,7 @@ backend and is kept out of this namespace so the physics never depends on one.
 """
 
 from shared.sim.config import MAX_TIMESTEP_S, SimConfig
-from shared.sim.objects import (
+from shared.objects import (
     DATASET_OBJECTS,
     STUDY_OBJECTS,
     GraspStyle,

@@ -23,7 +23,7 @@ from shared.robot import (
     within_arm_exclusions,
 )
 from shared.sim.config import SimConfig
-from shared.sim.objects import HandoverObject, Shape
+from shared.objects import HandoverObject, Shape
 
 SIDES = ("left", "right")
 OBJECT_BODY = "object"

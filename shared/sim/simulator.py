@@ -23,7 +23,7 @@ from shared.sim.config import SimConfig
 from shared.sim.drop import DropDetector
 from shared.sim.grasp import GraspLogic
 from shared.sim.holding import holding_posture
-from shared.sim.objects import HandoverObject, get_object
+from shared.objects import HandoverObject, get_object
 from shared.sim.scene import RECEIVER_PARK_M, SIDES, Scene, build_scene
 from shared.sim.state import SimState
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from shared.errors import ConfigError
-from shared.sim.objects import (
+from shared.objects import (
     DATASET_OBJECTS,
     PANDA_MAX_OPENING_M,
     STUDY_OBJECTS,

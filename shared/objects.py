@@ -1,5 +1,8 @@
 """Catalogue of handover objects as rigid proxies with real sizes and masses.
 
+One source of truth for the synthetic demonstrations (shared.data) and the
+simulated cell (shared.sim).
+
 The ten objects are those of the human-to-human dataset (Kshirsagar et al. 2023), named
 by the dataset's file names; ``book`` and ``stool`` complete the paper's pilot-study set
 (folded cloth = the dataset's ``clothes``). Sizes are outer dimensions in the object's
@@ -79,6 +82,20 @@ class HandoverObject:
             raise ConfigError(f"{self.name}: friction={self.friction} outside [0.1, 2.0]")
 
     @property
+    def depth_m(self) -> float:
+        """Extent from giver to receiver (x): each person grasps one half."""
+        return self.size_m[0]
+
+    @property
+    def width_m(self) -> float:
+        """Extent between the two hands (y): the width a human giver's hands keep."""
+        return self.size_m[1]
+
+    @property
+    def height_m(self) -> float:
+        return self.size_m[2]
+
+    @property
     def grasp_style(self) -> GraspStyle:
         """Pinch thin objects at their edges, press on the sides of thick ones."""
         return GraspStyle.PINCH if self.size_m[2] <= PINCH_MAX_HEIGHT_M else GraspStyle.PRESS
@@ -101,11 +118,13 @@ class HandoverObject:
         return (0.5 * self.size_m[0], 0.5 * self.size_m[1], 0.5 * self.size_m[2])
 
 
-def _box(name: str, description: str, x_mm: float, y_mm: float, z_mm: float, mass_kg: float) -> HandoverObject:
+def box(name: str, description: str, x_mm: float, y_mm: float, z_mm: float, mass_kg: float) -> HandoverObject:
+    """A box proxy from its (depth, width, height) in millimetres."""
     return HandoverObject(name, description, Shape.BOX, (x_mm / 1e3, y_mm / 1e3, z_mm / 1e3), mass_kg)
 
 
-def _cylinder(name: str, description: str, diameter_mm: float, height_mm: float, mass_kg: float) -> HandoverObject:
+def cylinder(name: str, description: str, diameter_mm: float, height_mm: float, mass_kg: float) -> HandoverObject:
+    """An upright cylinder proxy from its diameter and height in millimetres."""
     d = diameter_mm / 1e3
     return HandoverObject(name, description, Shape.CYLINDER, (d, d, height_mm / 1e3), mass_kg)
 
@@ -113,18 +132,18 @@ def _cylinder(name: str, description: str, diameter_mm: float, height_mm: float,
 # Box sizes are written (x, y, z) = (depth toward receiver, width between hands, height):
 # the dataset lists the long side first, which is the side the hands span.
 _CATALOGUE: tuple[HandoverObject, ...] = (
-    _cylinder("pot", "flowerpot", 153, 112, 0.6),
-    _cylinder("dishes", "stack of dishes", 250, 80, 1.61),
-    _box("laptop", "closed laptop", 240, 342, 25, 1.36),
-    _cylinder("plush", "plush toy", 380, 150, 0.35),
-    _box("router", "wifi router", 173, 200, 45, 0.38),
+    cylinder("pot", "flowerpot", 153, 112, 0.6),
+    cylinder("dishes", "stack of dishes", 250, 80, 1.61),
+    box("laptop", "closed laptop", 240, 342, 25, 1.36),
+    cylinder("plush", "plush toy", 380, 150, 0.35),
+    box("router", "wifi router", 173, 200, 45, 0.38),
     HandoverObject("basketball", "basketball", Shape.SPHERE, (0.24, 0.24, 0.24), 0.6),
-    _box("clothes", "folded clothes (the pilot study's folded cloth)", 300, 420, 70, 1.04),
-    _box("lbox", "large cardboard box", 390, 400, 280, 1.16),
-    _box("cardboard", "cardboard plank", 355, 560, 15, 0.21),
-    _box("bag", "backpack, lying flat", 395, 460, 35, 1.3),
-    _box("book", "hardcover book (pilot study)", 170, 240, 40, 0.8),
-    _box("stool", "child's stool as a box proxy (pilot study)", 300, 300, 250, 1.5),
+    box("clothes", "folded clothes (the pilot study's folded cloth)", 300, 420, 70, 1.04),
+    box("lbox", "large cardboard box", 390, 400, 280, 1.16),
+    box("cardboard", "cardboard plank", 355, 560, 15, 0.21),
+    box("bag", "backpack, lying flat", 395, 460, 35, 1.3),
+    box("book", "hardcover book (pilot study)", 170, 240, 40, 0.8),
+    box("stool", "child's stool as a box proxy (pilot study)", 300, 300, 250, 1.5),
 )
 _BY_NAME = {obj.name: obj for obj in _CATALOGUE}
 
