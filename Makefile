@@ -31,3 +31,12 @@ bench: $(STAMP)
 
 clean:
 	rm -rf $(VENV) .pytest_cache .hypothesis
+
+## Container images, built here from Debian's packages and a host-built wheelhouse,
+## no container registry needed (docs/docker.md). Then: docker compose up.
+COMPOSE ?= $(shell docker compose version >/dev/null 2>&1 && echo "docker compose" || echo docker-compose)
+.PHONY: image
+image:
+	bash docker/build-base.sh
+	bash docker/wheelhouse.sh
+	$(COMPOSE) build router  # every service runs this one image (handover:latest)

@@ -1,0 +1,74 @@
+# The whole handover cell from one locally built image (no container registry):
+#   make image          # once: base image, wheelhouse, `docker compose build`
+#   docker compose up   # or docker-compose up
+# router + sim + mocap + hsmm + grip + ik + recorder; handovers repeat until stopped.
+# External tools connect with `--connect tcp/127.0.0.1:7447`. See docs/docker.md.
+#
+# Environment (shell or a .env file next to this one):
+#   HANDOVER_CELL  cell name (default cell0): keys are handover/<cell>/...
+#   HANDOVER_PORT  host port of the router, on 127.0.0.1 only (default 7447)
+#   HANDOVER_RUNS  host folder the recorder writes <cell>.mcap into (default ./runs)
+#   HANDOVER_IMAGE image name (default handover:latest)
+
+x-service: &service
+  image: ${HANDOVER_IMAGE:-handover:latest}
+  build:                  # every service runs the same image; built once, then cached
+    context: .
+    dockerfile: Dockerfile
+  restart: on-failure
+  init: true
+  networks: [cell]
+  depends_on:
+    router:
+      condition: service_healthy
+  environment:
+    HANDOVER_CELL: ${HANDOVER_CELL:-cell0}
+
+services:
+  router:
+    <<: *service
+    command: ["run", "router", "--listen", "tcp/0.0.0.0:7447"]
+    depends_on: {}
+    ports:
+      - "127.0.0.1:${HANDOVER_PORT:-7447}:7447"
+    healthcheck:
+      # A TCP connect to the router's port: cheap, no zenoh session.
+      test: ["CMD", "python", "-c", "import socket; socket.create_connection(('127.0.0.1', 7447), 1).close()"]
+      interval: 2s
+      timeout: 2s
+      retries: 15
+      start_period: 2s
+
+  sim:
+    <<: *service
+    command: ["run", "sim", "--connect", "tcp/router:7447", "--cell", "${HANDOVER_CELL:-cell0}"]
+
+  mocap:
+    <<: *service
+    # Synthetic reactive receiver by default. For a live OptiTrack see docs/docker.md.
+    command: ["run", "mocap", "--connect", "tcp/router:7447", "--cell", "${HANDOVER_CELL:-cell0}"]
+
+  hsmm:
+    <<: *service
+    command: ["run", "hsmm", "--connect", "tcp/router:7447", "--cell", "${HANDOVER_CELL:-cell0}"]
+
+  grip:
+    <<: *service
+    command: ["run", "grip", "--connect", "tcp/router:7447", "--cell", "${HANDOVER_CELL:-cell0}"]
+
+  ik:
+    <<: *service
+    command: ["run", "ik", "--connect", "tcp/router:7447", "--cell", "${HANDOVER_CELL:-cell0}"]
+
+  recorder:
+    <<: *service
+    command: ["run", "recorder", "--connect", "tcp/router:7447", "--cell", "${HANDOVER_CELL:-cell0}",
+              "--out", "/app/runs/${HANDOVER_CELL:-cell0}.mcap"]
+    # Starts as root only to adopt the owner of the mounted folder, then drops to it
+    # (docker/entrypoint.sh): recordings belong to whoever owns ./runs on the host.
+    user: root
+    volumes:
+      - "${HANDOVER_RUNS:-./runs}:/app/runs"
+
+networks:
+  cell: {}
