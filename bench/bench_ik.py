@@ -1,4 +1,5 @@
-"""IK step time with and without self-collision avoidance, same target sequence.
+"""IK step time with and without self-collision avoidance, and while holding (relative-pose
+tasks on), same target sequence.
 
 Writes bench/results/ik.json. Run: .venv/bin/python bench/bench_ik.py
 """
@@ -19,22 +20,25 @@ STEPS = 400
 DT_S = 0.01
 
 
-def _targets() -> list[tuple[np.ndarray, np.ndarray]]:
-    """A handover-like sweep: hands reach forward, come together, go back."""
+def _targets(*, rigid: bool) -> list[tuple[np.ndarray, np.ndarray]]:
+    """A handover-like sweep: hands reach forward, come together (unless ``rigid``: an
+    object is held, the hands keep their distance), go back."""
     out = []
     for i in range(STEPS):
         s = 0.5 - 0.5 * np.cos(2 * np.pi * i / STEPS)
         mid = np.array([0.40 + 0.25 * s, 0.0, 0.95 + 0.1 * s])
-        half = np.array([0.0, 0.18 - 0.08 * s, 0.0])
+        half = np.array([0.0, 0.18 if rigid else 0.18 - 0.08 * s, 0.0])
         out.append((mid + half, mid - half))
     return out
 
 
-def _run(config: IkConfig) -> dict[str, float]:
+def _run(config: IkConfig, *, holding: bool = False) -> dict[str, float]:
     ik = BimanualIK(config)
     q = np.array(config.rest_posture_rad)
+    if holding:
+        ik.hold(q)
     samples, errors = [], []
-    for left, right in _targets():
+    for left, right in _targets(rigid=holding):
         start = time.perf_counter()
         res = ik.step(left, right, left - right, q, DT_S)
         samples.append(time.perf_counter() - start)
@@ -48,6 +52,7 @@ def _run(config: IkConfig) -> dict[str, float]:
 def main() -> dict[str, object]:
     with_coll = _run(IkConfig(self_collisions=True))
     without = _run(IkConfig(self_collisions=False))
+    holding = _run(IkConfig(self_collisions=True), holding=True)
     results = {
         "machine": {"platform": platform.platform(), "python": platform.python_version(),
                     "cpu_count": os.cpu_count(), "processor": platform.processor()},
@@ -55,6 +60,7 @@ def main() -> dict[str, object]:
         "dt_s": DT_S,
         "with_self_collisions": with_coll,
         "without_self_collisions": without,
+        "with_self_collisions_holding": holding,
         "ratio_p50_with_over_without": with_coll["p50_ms"] / without["p50_ms"],
     }
     out = Path(__file__).resolve().parent / "results" / "ik.json"

@@ -39,7 +39,12 @@ grip:                    # the grip-width QP (robot world frame, metres)
 ik:                      # PlaCo whole-body IK
   position_weight: 100.0
   orientation_weight: 0.1
-  posture_weight: 0.001
+  posture_weight: 0.0001
+  regularization_weight: 0.001
+  hold_orientation_weight: 30.0   # keep the hands' relative orientation while holding
+  hold_position_weight: 1000.0    # and their relative position
+  hold_level_weight: 10.0         # and each finger axis in its world direction (object level)
+  max_tracking_error_rad: 0.15    # command never further than this from the measured q
   self_collisions: true
   self_collision_margin_m: 0.02   # arms never closer than this
   self_collision_trigger_m: 0.08

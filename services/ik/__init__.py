@@ -1,9 +1,12 @@
 """ik: whole-body IK for both arms, and the gripper's release decision.
 
 ``plan/grip`` in, ``robot/command`` out, warm-started from ``robot/state``.
-Every command is within joint and velocity limits whatever arrives: the IK
-step clamps its own output, and a plan that arrives without a fresh measured
-state is not acted upon.
+Every command is within joint limits and within one cycle's joint velocity of
+the previous command whatever arrives: the IK step clamps its own output, and
+a plan that arrives without a fresh measured state is not acted upon. While
+the robot holds the object the IK also keeps the two hands' relative pose as
+it was when the handover started, so the object is neither twisted nor
+stretched; it lets go of that constraint when the grippers open.
 """
 
 from __future__ import annotations
@@ -34,6 +37,7 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
     gripper = GripperPolicy(section(tree, "gripper", GripperConfig))
     period_s = section(tree, "control", ControlConfig).period_s
     state: RobotState | None = None
+    hold_pending = True  # capture the hands' relative pose from the next measured state
     with service_node("ik", tree) as node:
         node.subscribe(GripPlan)
         node.subscribe(RobotState)
@@ -43,16 +47,22 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
             match message:
                 case Event():
                     gripper.reset()
-                    state = None
+                    ik.reset()
+                    state, hold_pending = None, True
                 case RobotState() as measured:
                     state = measured
+                    if hold_pending and all(state.held_by_robot or (False,)):
+                        ik.hold(state.q)
+                        hold_pending = False
                 case GripPlan() as plan if state is not None:
-                    result = ik.step(plan.left, plan.right, plan.grip, state.q, period_s)
                     opening_m = gripper.opening_m(
                         time_s=time.time(),
                         receiver_holds=state.held_by_receiver or (False, False),
                         phase=plan.phase,
                     )
+                    if gripper.released:
+                        ik.release()
+                    result = ik.step(plan.left, plan.right, plan.grip, state.q, period_s)
                     if not (result.reached_left and result.reached_right):
                         node.counters.add("unreached")
                     publish.put(

@@ -15,6 +15,11 @@ import dataclasses
 import time
 from typing import Any
 
+import numpy as np
+
+from shared.contract import RobotState
+from shared.mocap import ObjectObservation
+
 HELP = "receiver hands: synthetic reactive receiver (default), demo replay or OptiTrack NatNet -> mocap/receiver"
 
 
@@ -46,11 +51,8 @@ def _config(tree: dict[str, Any], args: argparse.Namespace):
 
 
 def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
-    import numpy as np
-
     from services.mocap.sources import build_source
-    from shared.contract import Event, ReceiverHands, RobotState
-    from shared.mocap import ObjectObservation
+    from shared.contract import Event, ReceiverHands
     from shared.config import section
     from shared.runtime import ControlConfig, Ticker, service_node
 
@@ -58,7 +60,7 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
     period_s = section(tree, "control", ControlConfig).period_s
     index = 0
     source = build_source(config, index)
-    half_width_m: float | None = None
+    object_detail: dict[str, Any] = {}
     observation: ObjectObservation | None = None
     with service_node("mocap", tree) as node:
         node.subscribe(RobotState)
@@ -70,19 +72,13 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
                 for message in node.messages(until_s=ticker.next_s):
                     match message:
                         case Event(detail=detail):
-                            grip_width_m = (detail or {}).get("grip_width_m")
-                            half_width_m = grip_width_m / 2 if isinstance(grip_width_m, float) else None
+                            object_detail = detail or {}
                             index += 1
                             if config.source == "synthetic" and config.varied:
                                 source.close()
                                 source = build_source(config, index)
-                        case RobotState(hands=hands, object=pose, held_by_robot=held):
-                            width_m = np.linalg.norm(np.subtract(hands.left, hands.right))
-                            observation = ObjectObservation(
-                                position=pose.position,
-                                half_width_m=min(half_width_m or width_m / 2, 1.0),
-                                released=held is not None and not any(held),
-                            )
+                        case RobotState() as state:
+                            observation = _observe(state, object_detail)
                 frame = source.next_frame(time.monotonic(), scene=observation)
                 if frame is None or frame.stale:
                     node.counters.add("stale_frames" if frame is not None else "no_frame")
@@ -99,3 +95,20 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
             source.close()
     return 0
 
+
+def _observe(state: RobotState, object_detail: dict[str, Any]) -> ObjectObservation:
+    """What the synthetic receiver sees of the object: where it is, its size, who holds it.
+
+    Sizes come from the simulator's ``event/handover_start``; before the first one
+    the robot's hand distance stands in for the width.
+    """
+    hand_distance_m = float(np.linalg.norm(np.subtract(state.hands.left, state.hands.right)))
+    held_by_robot, held_by_receiver = state.held_by_robot, state.held_by_receiver
+    return ObjectObservation(
+        position=state.object.position,
+        half_width_m=min(float(object_detail.get("grip_width_m", hand_distance_m)) / 2, 1.0),
+        half_depth_m=min(float(object_detail.get("depth_m", 0.0)) / 2, 1.0),
+        rounded=object_detail.get("shape") in ("cylinder", "sphere"),
+        released=held_by_robot is not None and not any(held_by_robot),
+        attached=None if held_by_receiver is None else all(held_by_receiver),
+    )

@@ -73,8 +73,10 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
             name = next(objects)
             state = simulator.reset(name)
             started_stamp_s = time.time()
+            depth_m, width_m, height_m = simulator.obj.size_m
             announce_start.put(Event(kind="handover_start", detail={
                 "index": index, "object": name, "grip_width_m": simulator.obj.grip_width_m,
+                "shape": simulator.obj.shape.value, "depth_m": depth_m, "width_m": width_m, "height_m": height_m,
             }))
             LOG.info("handover %d: %s", index, name)
             return EpisodeMonitor(episode, index=index, object_name=name, start=state), started_stamp_s

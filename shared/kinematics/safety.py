@@ -11,20 +11,31 @@ from collections.abc import Callable
 import numpy as np
 
 
-def clamp_joint_step(
-    q_target: np.ndarray, q_from: np.ndarray, lower: np.ndarray, upper: np.ndarray, max_step: np.ndarray
-) -> np.ndarray:
-    """Nearest q to ``q_target`` within limits and within ``max_step`` of ``q_from``.
+def intersect_bounds(
+    lo: np.ndarray, hi: np.ndarray, lower: np.ndarray, upper: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per joint, [lo, hi] ∩ [lower, upper]; where they do not meet, [lo, hi] wins.
 
-    If ``q_from`` lies outside the limits by more than a step, the velocity bound
-    wins (a jump is never commanded) and q moves back toward the range at full speed.
+    In that case the result is the single point of [lo, hi] nearest [lower, upper],
+    so a bound of higher priority is never broken to honour a lower one.
     """
-    lo = np.maximum(lower, q_from - max_step)
-    hi = np.minimum(upper, q_from + max_step)
-    empty = lo > hi
-    lo = np.where(empty, np.clip(lower, q_from - max_step, q_from + max_step), lo)
-    hi = np.where(empty, np.clip(upper, q_from - max_step, q_from + max_step), hi)
-    return np.clip(q_target, lo, hi)
+    new_lo, new_hi = np.maximum(lo, lower), np.minimum(hi, upper)
+    empty = new_lo > new_hi
+    new_lo = np.where(empty, np.clip(lower, lo, hi), new_lo)
+    new_hi = np.where(empty, np.clip(upper, lo, hi), new_hi)
+    return new_lo, new_hi
+
+
+def command_bounds(
+    q_from: np.ndarray, max_step: np.ndarray, lower: np.ndarray, upper: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Box every commanded q must lie in: within ``max_step`` of ``q_from`` (the previous
+    command, or the measured q when there is none), then within the joint limits.
+
+    Only when ``q_from`` lies outside the limits by more than a step does the step bound
+    win, and q moves back toward the range at full speed (a jump is never commanded).
+    """
+    return intersect_bounds(q_from - max_step, q_from + max_step, lower, upper)
 
 
 def back_off_to_clearance(

@@ -11,9 +11,11 @@ until the robot releases or a timeout) -> RETREAT (carries the object toward
 its body) -> IDLE (pause) -> ... until ``max_handovers``. The simulator, not
 this class, decides physical attachment.
 
-Holding: once the object moves *with* the hands (they advance but get no
-closer to their grasp points, within ``contact_tolerance_m``), the hands have
-hold of it, wherever on the object that happened. From then on they keep that
+Holding: when the observation says so (``ObjectObservation.attached``, e.g.
+the simulator's contacts), or else once the object moves *with* the hands
+(they advance but get no closer to their grasp points, within
+``contact_tolerance_m``), the hands have hold of it, wherever on the object
+that happened. From then on they keep that
 grip (object + the offsets measured at that moment) instead of aiming at the
 nominal grasp points: a hand attached to the object that kept aiming at
 "object + nominal offset" would drag the object with it and chase its own
@@ -110,10 +112,11 @@ class ReactiveReceiver(MocapSource):
         scene = scene or ObjectObservation(
             position=np.array(self.params.default_object_m), half_width_m=self.params.default_half_width_m
         )
-        offsets = self.params.grasp.offsets_m(scene.half_width_m)
+        offsets = self.params.grasp.offsets_m(scene.half_width_m, scene.half_depth_m, rounded=scene.rounded)
         grasp = np.stack([scene.position + offsets[0], scene.position + offsets[1]])
         dragging = self._dragging(grasp)
-        self._transition(now_s, scene, grasp, self._reach_goal(grasp), dragging)
+        gripping = dragging if scene.attached is None else scene.attached
+        self._transition(now_s, scene, grasp, self._reach_goal(grasp), gripping)
         held = grasp if self._grip_offsets is None else scene.position + self._grip_offsets
         goal = self._goal(self._reach_goal(held))
         self._stretch_for_moving_goal(goal)
@@ -150,17 +153,17 @@ class ReactiveReceiver(MocapSource):
 
     def _transition(
         self, now_s: float, scene: ObjectObservation, grasp: NDArray[np.float64], reach_goal: NDArray[np.float64],
-        dragging: bool,
+        gripping: bool,
     ) -> None:
         elapsed_s = now_s - self._phase_start_s
         if self._phase is Phase.IDLE:
             self._maybe_start_reach(now_s, scene, reach_goal)
         elif self._phase is Phase.REACH:
-            if self._via_done and (self._arrived(grasp) or dragging):
+            if self._via_done and (self._arrived(grasp) or gripping):
                 self._handovers += 1
                 self._enter(Phase.TRANSFER, now_s)
                 self._plan(now_s, reach_goal, TRANSFER_HORIZON_S)
-                if dragging:
+                if gripping:
                     self._grip(scene)
             elif scene.released or elapsed_s > self.params.reach_timeout_s:
                 self._abandoned += 1
@@ -171,7 +174,7 @@ class ReactiveReceiver(MocapSource):
         elif self._phase is Phase.TRANSFER:
             if scene.released or elapsed_s >= self.params.hold_timeout_s:
                 self._start_retreat(now_s, scene)
-            elif dragging and self._grip_offsets is None:
+            elif gripping and self._grip_offsets is None:
                 self._grip(scene)
         elif now_s >= float(np.max(self._end_s)) + self.params.carry_hold_s:  # RETREAT done: rest, pause
             self._enter(Phase.IDLE, now_s)

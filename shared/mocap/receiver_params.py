@@ -25,25 +25,41 @@ class GraspPoints:
     """Where the receiver's hands go relative to the object centre (robot world frame).
 
     The robot holds the object by its sides along y; the receiver takes it by the
-    face nearer to it, ``near_face_offset_m`` toward +x (the receiver's side), each
-    hand ``lateral_fraction`` of the half-width out from the centre. The receiver
+    face nearer to it (+x, the receiver's side): each hand centre
+    ``near_face_offset_m`` beyond that face (half a palm's length plus a few mm,
+    so the palm touches the face rather than pushing into the object) and
+    ``lateral_fraction`` of the half-width out from the centre. The palm is
+    ``palm_half_thickness_m`` thick either side of its centre (the simulator's
+    palm proxy is 2.4 cm thick). The receiver
     faces -x, so its left hand is on the -y side.
     """
 
-    near_face_offset_m: float = 0.06
+    near_face_offset_m: float = 0.049
     lateral_fraction: float = 0.6
     height_offset_m: float = 0.0
+    palm_half_thickness_m: float = 0.012
 
     def __post_init__(self) -> None:
         _check_range("near_face_offset_m", self.near_face_offset_m, -0.3, 0.3, "m")
         _check_range("lateral_fraction", self.lateral_fraction, 0.0, 1.5, "")
         _check_range("height_offset_m", self.height_offset_m, -0.3, 0.3, "m")
+        _check_range("palm_half_thickness_m", self.palm_half_thickness_m, 0.0, 0.05, "m")
 
-    def offsets_m(self, half_width_m: float) -> tuple[np.ndarray, np.ndarray]:
-        """(left, right) hand offsets from the object centre [m]."""
+    def offsets_m(
+        self, half_width_m: float, half_depth_m: float = 0.0, *, rounded: bool = False
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """(left, right) hand offsets from the object centre [m].
+
+        On a round object a palm centred ``lateral_m`` off the centre line meets
+        the surface with its inner edge, ``palm_half_thickness_m`` nearer the line,
+        at sqrt(r^2 - inner^2) in front of the centre rather than at r.
+        """
         lateral_m = self.lateral_fraction * half_width_m
-        left = np.array([self.near_face_offset_m, -lateral_m, self.height_offset_m])
-        right = np.array([self.near_face_offset_m, lateral_m, self.height_offset_m])
+        inner_m = max(lateral_m - self.palm_half_thickness_m, 0.0)
+        face_m = math.sqrt(max(half_depth_m**2 - inner_m**2, 0.0)) if rounded else half_depth_m
+        forward_m = face_m + self.near_face_offset_m
+        left = np.array([forward_m, -lateral_m, self.height_offset_m])
+        right = np.array([forward_m, lateral_m, self.height_offset_m])
         return left, right
 
 

@@ -75,18 +75,29 @@ class MocapFrame:
 class ObjectObservation:
     """What a reactive source may know of the handed-over object at this step.
 
-    ``half_width_m`` is half the object's extent along y (the grip width / 2),
-    ``released`` is True once the robot has let go of it.
+    ``half_width_m`` is half the object's extent along y (the grip width / 2) and
+    ``half_depth_m`` half its extent along x (toward the receiver), so hands can
+    aim at its surface instead of into it (``rounded`` for a cylinder or sphere,
+    whose near face curves back toward the centre away from its middle);
+    ``released`` is True once the robot has
+    let go of it. ``attached`` says whether both of the receiver's hands have hold
+    of the object, when something knows (a simulator's contacts, a glove's force
+    sensors); None leaves the receiver to infer it from how the object moves.
     """
 
     position: NDArray[np.float64]
     half_width_m: float
+    half_depth_m: float = 0.0
+    rounded: bool = False
     released: bool = False
+    attached: bool | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "position", as_position(self.position, name="object position"))
-        if not (math.isfinite(self.half_width_m) and 0.0 <= self.half_width_m <= 1.0):
-            raise ContractError(f"half_width_m must be in [0, 1] m, got {self.half_width_m!r}")
+        for name in ("half_width_m", "half_depth_m"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and 0.0 <= value <= 1.0):
+                raise ContractError(f"{name} must be in [0, 1] m, got {value!r}")
 
 
 class MocapSource(ABC):

@@ -8,7 +8,7 @@ import pytest
 from shared.errors import ConfigError, ContractError
 from shared.mocap.min_jerk import MinJerkTracker
 from shared.mocap.receiver import ReactiveReceiver
-from shared.mocap.receiver_params import ReceiverParams, ReceiverRanges, varied_receiver_params
+from shared.mocap.receiver_params import GraspPoints, ReceiverParams, ReceiverRanges, varied_receiver_params
 from shared.mocap.source import MocapFrame, ObjectObservation, Phase
 
 DT_S = 0.01
@@ -165,3 +165,42 @@ def test_keeps_its_grip_on_an_attached_object_and_retreats_with_it() -> None:
     assert held[:, 0].min() > start[0] - 0.03  # the hands stop on it, not dragged toward the robot
     assert np.ptp(held[len(held) // 2 :, 0]) < 0.001  # and then hold still
     assert objects[-1][0] > start[0] + 0.05  # carried toward the receiver's body
+
+
+def test_grasp_points_touch_the_near_face_of_boxes_and_round_objects() -> None:
+    grasp = GraspPoints()
+    left, right = grasp.offsets_m(0.2, 0.15)
+    assert left[0] == pytest.approx(0.15 + grasp.near_face_offset_m)
+    assert (left[1], right[1]) == pytest.approx((-0.12, 0.12))  # facing the robot, left is -y
+    round_left, _ = grasp.offsets_m(0.13, 0.12, rounded=True)
+    inner_m = 0.6 * 0.13 - grasp.palm_half_thickness_m
+    face_m = round_left[0] - grasp.near_face_offset_m
+    assert face_m**2 + inner_m**2 == pytest.approx(0.12**2)  # the palm's inner edge on the sphere
+    assert face_m < 0.12
+
+
+def _attach_when_near(attached_rule, duration_s: float = 2.0):
+    """Receiver reaching for a still box 0.3 m deep; ``attached_rule(gap_m)`` decides contact."""
+    receiver = ReactiveReceiver(ReceiverParams(hesitation_s=0.0, variability=0.0, max_handovers=1))
+    position = np.array([0.5, 0.0, 1.1])
+    target = position + GraspPoints().offsets_m(0.15, 0.15)[0]
+    phases, gaps = [], []
+    for i in range(int(duration_s / DT_S)):
+        gap_m = float(np.linalg.norm(receiver._hands[0].position - target))
+        scene = ObjectObservation(position=position, half_width_m=0.15, half_depth_m=0.15,
+                                  attached=attached_rule(gap_m))
+        phases.append(receiver.next_frame(i * DT_S, scene=scene).phase)
+        gaps.append(gap_m)
+    return phases, gaps
+
+
+def test_an_attached_observation_starts_the_hold_before_the_hands_arrive() -> None:
+    phases, gaps = _attach_when_near(lambda gap_m: gap_m < 0.04)
+    first = phases.index(Phase.TRANSFER)
+    assert 0.02 < gaps[first] < 0.04  # beyond the 2 cm arrival tolerance: the contact said so
+
+
+def test_without_contact_reported_the_receiver_waits_for_arrival() -> None:
+    phases, gaps = _attach_when_near(lambda gap_m: False)
+    first = phases.index(Phase.TRANSFER)
+    assert gaps[first] <= ReceiverParams().arrival_tolerance_m + 1e-9
