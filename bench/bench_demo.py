@@ -7,16 +7,15 @@ bench/results/demo.json. Usage: python bench/bench_demo.py [--handovers 20]
 
 from __future__ import annotations
 
+
 import argparse
 import json
-import platform
 import subprocess
 import sys
 import tempfile
 import time
-from pathlib import Path
+from common import write_results
 
-RESULTS = Path(__file__).resolve().parent / "results" / "demo.json"
 
 
 def run_demo(controller: str, handovers: int, seed: int) -> dict:
@@ -51,14 +50,11 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=7)
     args = parser.parse_args()
     results = {
-        "machine": {"platform": platform.platform(), "python": platform.python_version(),
-                    "cpu_count": __import__("os").cpu_count()},
         "handovers_per_controller": args.handovers,
         "seed": args.seed,
         "controllers": {c: run_demo(c, args.handovers, args.seed) for c in ("hsmm", "baseline")},
     }
-    RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    RESULTS.write_text(json.dumps(results, indent=2) + "\n", encoding="utf-8")
+    write_results("demo", results)
     print(json.dumps(results, indent=2))
 
 

@@ -5,15 +5,14 @@ Writes bench/results/grip.json. Run: .venv/bin/python bench/bench_grip.py
 
 from __future__ import annotations
 
+
 import json
-import os
-import platform
 import time
-from pathlib import Path
 
 import numpy as np
 
 from shared.grip import GripConfig, GripStep, closed_form_hands
+from common import write_results
 
 N = 500
 LEFT0, RIGHT0 = np.array([0.40, 0.18, 0.95]), np.array([0.40, -0.18, 0.95])
@@ -55,8 +54,6 @@ def _time_closed_form(inputs: list[tuple[np.ndarray, np.ndarray]]) -> dict[str, 
 def main() -> dict[str, object]:
     rng = np.random.default_rng(0)
     results: dict[str, object] = {
-        "machine": {"platform": platform.platform(), "python": platform.python_version(),
-                    "cpu_count": os.cpu_count(), "processor": platform.processor()},
         "samples": N,
         "unit": "microseconds per step",
     }
@@ -71,9 +68,7 @@ def main() -> dict[str, object]:
         clarabel = case["cvxpy_clarabel"]["p50"]  # type: ignore[index]
         case["ratio_cvxpy_clarabel_over_fast_path_p50"] = clarabel / case["grip_step_fast_path"]["p50"]  # type: ignore[index]
         results["binding" if binding else "not_binding"] = case
-    out = Path(__file__).resolve().parent / "results" / "grip.json"
-    out.parent.mkdir(exist_ok=True)
-    out.write_text(json.dumps(results, indent=2) + "\n")
+    write_results("grip", results)
     return results
 
 

@@ -7,9 +7,8 @@ Run: python bench/bench_hsmm.py
 
 from __future__ import annotations
 
+
 import json
-import os
-import platform
 import sys
 import tempfile
 import time
@@ -23,6 +22,7 @@ sys.path.insert(0, str(ROOT))
 
 from shared.data import load_dataset, resample  # noqa: E402
 from shared.learning import HsmmPlanner, OnlineFeatures, PlannerInput, forward, load_model, train  # noqa: E402
+from common import write_results
 
 LENGTHS = (100, 1000, 10000)
 TIMED_STEPS = 200
@@ -97,8 +97,6 @@ def main() -> dict[str, object]:
         report = train(ROOT / "data" / "demos", Path(tmp) / "m.npz")
         train_s = time.perf_counter() - t0
     result = {
-        "machine": {"python": platform.python_version(), "platform": platform.platform(), "processor": platform.processor(),
-                    "cpu_count": os.cpu_count(), "numpy": np.__version__},
         "model": {"path": str(model_path.relative_to(ROOT)), "rate_hz": model.rate_hz, "states": model.hsmm.n_states,
                   "duration_steps_D": model.hsmm.marginal(model.input_dims).duration_table(model.rate_hz).max_steps,
                   "input_dim": model.layout.input_dim},
@@ -107,9 +105,7 @@ def main() -> dict[str, object]:
         "training": {"seconds_including_load": train_s, "demonstrations": report.n_demonstrations,
                      "fit_seconds_reported": report.training_time_s},
     }
-    out = ROOT / "bench" / "results" / "hsmm.json"
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(result, indent=2) + "\n", encoding="utf-8")
+    write_results("hsmm", result)
     return result
 
 

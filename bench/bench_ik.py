@@ -6,15 +6,14 @@ Writes bench/results/ik.json. Run: .venv/bin/python bench/bench_ik.py
 
 from __future__ import annotations
 
+
 import json
-import os
-import platform
 import time
-from pathlib import Path
 
 import numpy as np
 
 from shared.kinematics import BimanualIK, IkConfig
+from common import write_results
 
 STEPS = 400
 DT_S = 0.01
@@ -54,8 +53,6 @@ def main() -> dict[str, object]:
     without = _run(IkConfig(self_collisions=False))
     holding = _run(IkConfig(self_collisions=True), holding=True)
     results = {
-        "machine": {"platform": platform.platform(), "python": platform.python_version(),
-                    "cpu_count": os.cpu_count(), "processor": platform.processor()},
         "steps": STEPS,
         "dt_s": DT_S,
         "with_self_collisions": with_coll,
@@ -63,9 +60,7 @@ def main() -> dict[str, object]:
         "with_self_collisions_holding": holding,
         "ratio_p50_with_over_without": with_coll["p50_ms"] / without["p50_ms"],
     }
-    out = Path(__file__).resolve().parent / "results" / "ik.json"
-    out.parent.mkdir(exist_ok=True)
-    out.write_text(json.dumps(results, indent=2) + "\n")
+    write_results("ik", results)
     return results
 
 

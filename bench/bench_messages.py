@@ -8,16 +8,15 @@ fixed lengths, so it does less. Writes bench/results/messages.json.
 
 from __future__ import annotations
 
+
 import json
-import platform
 import time
-from pathlib import Path
 
 import msgspec
 
 from shared.contract import HandPair, ObjectPose, RobotState, decode, encode
+from common import write_results
 
-RESULTS = Path(__file__).resolve().parent / "results" / "messages.json"
 REPEATS = 20_000
 
 
@@ -64,13 +63,11 @@ def main() -> None:
     ours_us = _time_per_call_us(lambda d: decode(RobotState, d), data)
     msgspec_us = _time_per_call_us(msgspec_decoder.decode, data)
     results = {
-        "machine": {"platform": platform.platform(), "python": platform.python_version()},
         "message": "RobotState", "bytes": len(data), "repeats": REPEATS,
         "decode_us": {"contract_msgpack_validated": round(ours_us, 2), "msgspec_struct": round(msgspec_us, 2)},
         "ratio_contract_over_msgspec": round(ours_us / msgspec_us, 1),
     }
-    RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    RESULTS.write_text(json.dumps(results, indent=2) + "\n", encoding="utf-8")
+    write_results("messages", results)
     print(json.dumps(results, indent=2))
 
 

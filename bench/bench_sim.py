@@ -12,33 +12,22 @@ Writes bench/results/sim.json. Run: .venv/bin/python bench/bench_sim.py
 
 from __future__ import annotations
 
+
 import json
-import os
-import platform
 import statistics
 import time
 from collections.abc import Callable
-from pathlib import Path
 
 import mujoco
 import numpy as np
 
 from shared.sim import Simulator
 from shared.sim.scene import RECEIVER_PALM_HALF_M
+from common import write_results
 
 SIM_SECONDS = 10.0
 REPEATS = 3
 CONTROL_PERIOD_S = 0.01  # the pipeline's 100 Hz command rate: one step() call per command
-
-
-def _cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor()
 
 
 def _free_arms(sim: Simulator) -> Callable[[float], None]:
@@ -104,22 +93,14 @@ def _measure(sim: Simulator, setup: Callable[[Simulator], Callable[[float], None
 def main() -> dict[str, object]:
     sim = Simulator()
     results: dict[str, object] = {
-        "machine": {
-            "platform": platform.platform(),
-            "python": platform.python_version(),
-            "mujoco": mujoco.__version__,
-            "cpu_count": os.cpu_count(),
-            "cpu": _cpu_model(),
-        },
+        "mujoco": mujoco.__version__,
         "physics_rate_hz": 1.0 / sim.config.timestep_s,
         "control_period_s": CONTROL_PERIOD_S,
         "sim_seconds": SIM_SECONDS,
         "repeats": REPEATS,
         "scenarios": {name: _measure(sim, setup) for name, setup in SCENARIOS.items()},
     }
-    out = Path(__file__).resolve().parent / "results" / "sim.json"
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(results, indent=2) + "\n")
+    write_results("sim", results)
     return results
 
 

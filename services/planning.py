@@ -1,7 +1,8 @@
 """The loop shared by the hsmm and baseline services: one planner step per mocap frame.
 
 ``mocap/receiver`` + ``robot/state`` in, ``plan/hands`` out; the planner
-restarts on ``event/handover_start``. The plan carries the mocap frame's
+restarts on ``event/handover_start`` and ignores what is still in flight from the
+previous handover. The plan carries the mocap frame's
 ``origin`` so end-to-end latency can be measured downstream.
 """
 
@@ -12,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from shared.contract import Event, HandsPlan, ReceiverHands, RobotState
+from shared.episode import EpisodeGate
 from shared.learning import Planner, PlannerInput
 from shared.runtime import service_node
 
@@ -19,6 +21,7 @@ from shared.runtime import service_node
 def run_planner(service: str, planner: Planner, tree: dict[str, Any]) -> int:
     """Adapt ``planner`` to the bus until stopped."""
     state: RobotState | None = None
+    gate = EpisodeGate()
     with service_node(service, tree) as node:
         node.subscribe(ReceiverHands)
         node.subscribe(RobotState)
@@ -27,8 +30,11 @@ def run_planner(service: str, planner: Planner, tree: dict[str, Any]) -> int:
         for message in node.messages():
             match message:
                 case Event():
+                    gate.start(message)
                     planner.reset()
                     state = None
+                case _ if not gate.admits(message):
+                    node.counters.add("from_previous_handover")
                 case RobotState() as measured:
                     state = measured
                 case ReceiverHands() as frame if state is not None:

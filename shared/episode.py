@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from shared.contract import Message
 from shared.errors import ConfigError
 from shared.sim import SimState
 
@@ -120,3 +121,25 @@ class EpisodeMonitor:
             robot_hold_width_error_mean_m=sum(errors_m) / len(errors_m),
             released_at_s=self._released_at_s,
         )
+
+
+class EpisodeGate:
+    """Tells messages of the current handover from those still in flight from the last one.
+
+    Zenoh keeps each publisher's messages in order, not messages of different keys:
+    a ``robot/state`` published just before ``event/handover_start`` can arrive after
+    it. Every message carries ``origin``, the stamp of the measurement it descends
+    from (a state's origin is its own stamp), and the event is stamped by the same
+    simulator clock, so anything whose origin precedes the event belongs to the
+    previous handover.
+    """
+
+    def __init__(self) -> None:
+        self.started_s = 0.0
+
+    def start(self, event: Message) -> None:
+        """A new handover began at the event's stamp."""
+        self.started_s = event.stamp
+
+    def admits(self, message: Message) -> bool:
+        return message.origin >= self.started_s

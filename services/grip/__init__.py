@@ -20,11 +20,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
     from shared.config import section
     from shared.contract import Event, GripPlan, HandsPlan, RobotState
+    from shared.episode import EpisodeGate
     from shared.grip import GripConfig, GripStep
     from shared.runtime import service_node
 
     step = GripStep(section(tree, "grip", GripConfig))
     needs_reset = True
+    gate = EpisodeGate()
     with service_node("grip", tree) as node:
         node.subscribe(HandsPlan)
         node.subscribe(RobotState)
@@ -33,7 +35,10 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
         for message in node.messages():
             match message:
                 case Event():
+                    gate.start(message)
                     needs_reset = True
+                case _ if not gate.admits(message):
+                    node.counters.add("from_previous_handover")
                 case RobotState(hands=hands) if needs_reset:
                     step.reset(hands.left, hands.right)
                     needs_reset = False

@@ -27,6 +27,7 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
 
     from shared.config import section
     from shared.contract import Event, GripPlan, RobotCommand, RobotState
+    from shared.episode import EpisodeGate
     from shared.gripper_policy import GripperConfig, GripperPolicy
     from shared.kinematics import BimanualIK, IkConfig
     from shared.robot import MountConfig
@@ -38,6 +39,7 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
     period_s = section(tree, "control", ControlConfig).period_s
     state: RobotState | None = None
     hold_pending = True  # capture the hands' relative pose from the next measured state
+    gate = EpisodeGate()
     with service_node("ik", tree) as node:
         node.subscribe(GripPlan)
         node.subscribe(RobotState)
@@ -46,9 +48,12 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
         for message in node.messages():
             match message:
                 case Event():
+                    gate.start(message)
                     gripper.reset()
                     ik.reset()
                     state, hold_pending = None, True
+                case _ if not gate.admits(message):
+                    node.counters.add("from_previous_handover")
                 case RobotState() as measured:
                     state = measured
                     if hold_pending and all(state.held_by_robot or (False,)):

@@ -53,6 +53,7 @@ def _config(tree: dict[str, Any], args: argparse.Namespace):
 def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
     from services.mocap.sources import build_source
     from shared.contract import Event, ReceiverHands
+    from shared.episode import EpisodeGate
     from shared.config import section
     from shared.runtime import ControlConfig, Ticker, service_node
 
@@ -61,6 +62,7 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
     index = 0
     source = build_source(config, index)
     object_detail: dict[str, Any] = {}
+    gate = EpisodeGate()
     observation: ObjectObservation | None = None
     with service_node("mocap", tree) as node:
         node.subscribe(RobotState)
@@ -72,12 +74,13 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
                 for message in node.messages(until_s=ticker.next_s):
                     match message:
                         case Event(detail=detail):
+                            gate.start(message)
                             object_detail = detail or {}
                             index += 1
                             if config.source == "synthetic" and config.varied:
                                 source.close()
                                 source = build_source(config, index)
-                        case RobotState() as state:
+                        case RobotState() as state if gate.admits(state):
                             observation = _observe(state, object_detail)
                 frame = source.next_frame(time.monotonic(), scene=observation)
                 if frame is None or frame.stale:

@@ -8,7 +8,8 @@ receiver's hands to the newest ``mocap/receiver`` frame and publishes
 Without fresh commands the arms hold their last targets, as a real position
 controller would. Commands that descend from mocap frames older than the
 current handover (``origin`` before its start) are still in flight from the
-previous one and are ignored: acting on them would yank the new object.
+previous one and are ignored (``EpisodeGate``): acting on them would yank the
+new object.
 """
 
 from __future__ import annotations
@@ -18,7 +19,6 @@ import dataclasses
 import itertools
 import logging
 import os
-import time
 from pathlib import Path
 from typing import Any
 
@@ -43,7 +43,7 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
     from services.sim.adapter import state_message
     from shared.config import section
     from shared.contract import Event, ReceiverHands, RobotCommand, RobotState
-    from shared.episode import EpisodeConfig, EpisodeMonitor
+    from shared.episode import EpisodeConfig, EpisodeGate, EpisodeMonitor
     from shared.robot import MountConfig
     from shared.runtime import ControlConfig, Ticker, service_node
     from shared.sim import SimConfig, Simulator
@@ -69,30 +69,32 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
         announce_start = node.publisher(Event, "handover_start")
         announce_end = node.publisher(Event, "handover_end")
 
-        def start(index: int) -> tuple[EpisodeMonitor, float]:
+        def start(index: int) -> EpisodeMonitor:
             name = next(objects)
             state = simulator.reset(name)
-            started_stamp_s = time.time()
             depth_m, width_m, height_m = simulator.obj.size_m
-            announce_start.put(Event(kind="handover_start", detail={
+            gate.start(announce_start.put(Event(kind="handover_start", detail={
                 "index": index, "object": name, "grip_width_m": simulator.obj.grip_width_m,
                 "shape": simulator.obj.shape.value, "depth_m": depth_m, "width_m": width_m, "height_m": height_m,
-            }))
+            })))
             LOG.info("handover %d: %s", index, name)
-            return EpisodeMonitor(episode, index=index, object_name=name, start=state), started_stamp_s
+            return EpisodeMonitor(episode, index=index, object_name=name, start=state)
 
+        gate = EpisodeGate()
         index = 0
-        monitor, started_stamp_s = start(index)
+        monitor = start(index)
         ticker = Ticker(period_s)
         while not node.stop.is_set():
             for message in node.messages(until_s=ticker.next_s):
                 match message:
-                    case RobotCommand(origin=origin) if origin < started_stamp_s:
-                        node.counters.add("commands_from_previous_handover")
+                    case RobotCommand() if not gate.admits(message):
+                        node.counters.add("from_previous_handover")
                     case RobotCommand(q=q, gripper=gripper):
                         simulator.apply_command(q, gripper)
-                    case ReceiverHands(left=left, right=right, phase=phase):
-                        simulator.set_receiver_hands(left, right, grasping=phase != "idle")
+                    case ReceiverHands(left=left, right=right):
+                        # A person who has taken the object keeps it, whatever phase the
+                        # source reports: only the robot's release can drop it.
+                        simulator.set_receiver_hands(left, right, grasping=True)
             state = simulator.step(period_s)
             publish_state.put(state_message(state))
             if video is not None and tick % ticks_per_frame == 0:
@@ -103,7 +105,7 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
                 announce_end.put(Event(kind="handover_end", detail=report.detail()))
                 LOG.info("handover %d %s after %.1f s", report.index, report.outcome, report.duration_s)
                 index += 1
-                monitor, started_stamp_s = start(index)
+                monitor = start(index)
             if ticker.advance():
                 node.counters.add("overruns")
     if video is not None:

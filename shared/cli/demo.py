@@ -62,14 +62,16 @@ def demo_command(args: argparse.Namespace) -> int:
         monitor = CellMonitor(session, cell.cell)
         if args.record:
             cell.start("recorder", "--out", str(args.record))
-        sim_args = ["--objects", args.objects] if args.objects else []
-        if args.video:
-            sim_args += ["--video", str(out / "handover.gif")]
-        cell.start("sim", *sim_args)
         cell.start("mocap", *mocap_args)
         cell.start(args.controller)
         cell.start("grip")
         cell.start("ik")
+        # the simulator starts the first handover: everyone must be listening by then
+        cell.wait_until_alive(session, ["mocap", args.controller, "grip", "ik"] + (["recorder"] if args.record else []))
+        sim_args = ["--objects", args.objects] if args.objects else []
+        if args.video:
+            sim_args += ["--video", str(out / "handover.gif")]
+        cell.start("sim", *sim_args)
         deadline = time.monotonic() + STARTUP_S + args.handovers * (timeout_s + 10.0)
         while (done := monitor.count("handover_end")) < args.handovers:
             cell.check_alive()

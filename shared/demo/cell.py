@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from shared.config import REPO_ROOT
+from shared.contract.keys import ALIVE, ROOT
 from shared.errors import HandoverError
 
 
@@ -63,6 +64,19 @@ class LocalCell:
             [sys.executable, "-m", f"services.{name}", *args],
             cwd=REPO_ROOT, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
         )
+
+    def wait_until_alive(self, session, names: list[str], timeout_s: float = 90.0) -> None:
+        """Block until each named service's liveliness token is on the bus."""
+        deadline = time.monotonic() + timeout_s
+        missing = set(names)
+        while missing:
+            self.check_alive()
+            replies = session.liveliness().get(f"{ROOT}/{self.cell}/{ALIVE}/*", timeout=1.0)
+            missing -= {str(reply.ok.key_expr).rsplit("/", 1)[-1] for reply in replies if reply.ok is not None}
+            if missing and time.monotonic() > deadline:
+                raise CellError(f"{', '.join(sorted(missing))} did not come up within {timeout_s:.0f} s")
+            if missing:
+                time.sleep(0.2)
 
     def check_alive(self) -> None:
         """Raise with the end of its log if any service has exited."""
