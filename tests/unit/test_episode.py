@@ -1,0 +1,57 @@
+"""How a handover ends is judged on real simulator states; stale messages are told apart."""
+
+import pytest
+
+from shared.contract import Event, ReceiverHands, RobotCommand
+from shared.episode import EpisodeConfig, EpisodeGate, EpisodeMonitor, Outcome
+from shared.errors import ConfigError
+from shared.sim import Simulator
+
+
+@pytest.fixture(scope="module")
+def sim() -> Simulator:
+    return Simulator()
+
+
+def _run(sim: Simulator, monitor: EpisodeMonitor, seconds: float, gripper_m: float):
+    start = sim.state()
+    for _ in range(int(seconds / 0.02)):
+        sim.apply_command(start.q, [gripper_m, gripper_m])
+        report = monitor.update(sim.step(0.02))
+        if report is not None:
+            return report
+    return None
+
+
+def test_opening_with_nobody_there_is_a_drop(sim):
+    start = sim.reset("dishes")
+    monitor = EpisodeMonitor(EpisodeConfig(), index=3, object_name="dishes", start=start)
+    report = _run(sim, monitor, 3.0, gripper_m=0.08)
+    assert report is not None and report.outcome is Outcome.DROPPED
+    assert report.detail()["dropped"] is True and report.detail()["index"] == 3
+    assert report.released_at_s is not None and report.released_at_s < 0.2
+
+
+def test_holding_still_times_out_with_the_grip_width_kept(sim):
+    start = sim.reset("book")
+    monitor = EpisodeMonitor(EpisodeConfig(timeout_s=1.0), index=0, object_name="book", start=start)
+    report = _run(sim, monitor, 3.0, gripper_m=0.0)
+    assert report is not None and report.outcome is Outcome.TIMED_OUT
+    assert 1.0 < report.duration_s < 1.1
+    assert report.robot_hold_width_error_max_m < 1e-3
+    assert report.released_at_s is None
+
+
+def test_the_gate_admits_only_what_descends_from_after_the_start():
+    gate = EpisodeGate()
+    gate.start(Event(kind="handover_start", stamp=100.0, origin=100.0))
+    assert gate.admits(ReceiverHands(left=[1, 0, 1], right=[1, 0.3, 1], stamp=100.2, origin=100.2))
+    late_but_old = RobotCommand(q=[0.0] * 14, gripper=[0, 0], stamp=100.5, origin=99.9)
+    assert not gate.admits(late_but_old)
+
+
+def test_an_episode_needs_objects_and_a_positive_timeout():
+    with pytest.raises(ConfigError):
+        EpisodeConfig(objects=())
+    with pytest.raises(ConfigError):
+        EpisodeConfig(timeout_s=0.0)
