@@ -7,8 +7,11 @@ always go to stderr.
 from __future__ import annotations
 
 import argparse
+import json
+import math
 import sys
 from collections.abc import Callable
+from typing import Any
 
 from shared.errors import HandoverError
 
@@ -29,6 +32,21 @@ def build_parser() -> argparse.ArgumentParser:
     learning_tools.add_commands(subparsers)
     demo.add_command(subparsers)
     return parser
+
+
+def json_line(value: Any) -> str:
+    """Strict JSON for ``--json`` output: NaN and infinities (undefined metrics) become null."""
+
+    def finite(item: Any) -> Any:
+        if isinstance(item, float) and not math.isfinite(item):
+            return None
+        if isinstance(item, dict):
+            return {key: finite(entry) for key, entry in item.items()}
+        if isinstance(item, (list, tuple)):
+            return [finite(entry) for entry in item]
+        return item
+
+    return json.dumps(finite(value), allow_nan=False, default=str)
 
 
 def guarded(handler: Callable[[argparse.Namespace], int], args: argparse.Namespace) -> int:

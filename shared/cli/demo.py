@@ -14,6 +14,8 @@ import sys
 import time
 from pathlib import Path
 
+from shared.cli.app import json_line
+
 CONTROLLERS = ("hsmm", "baseline")
 STARTUP_S = 90.0
 
@@ -95,7 +97,7 @@ def demo_command(args: argparse.Namespace) -> int:
                    video=str(out / "handover.gif") if args.video else None)
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
     if args.json:
-        print(json.dumps(summary))
+        print(json_line(summary))
     else:
         _print_table(summary)
     return 0

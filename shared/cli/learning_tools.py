@@ -7,6 +7,8 @@ import json
 import sys
 from pathlib import Path
 
+from shared.cli.app import json_line
+
 
 def _positive_int(text: str) -> int:
     value = int(text)
@@ -113,7 +115,7 @@ def eval_command(args: argparse.Namespace) -> int:
 
     result = evaluate(args.dataset, args.model, out_dir=args.plots)
     if args.json:
-        print(json.dumps(result, default=str))
+        print(json_line(result))
         return 0
     print(f"{'controller':<10} {'RMSE [m]':>10} {'DTW [m]':>10}")
     for controller in ("hsmm", "baseline"):
