@@ -27,14 +27,11 @@ def run_planner(service: str, planner: Planner, tree: dict[str, Any]) -> int:
         node.subscribe(RobotState)
         node.subscribe(Event, "handover_start")
         publish = node.publisher(HandsPlan)
-        for message in node.messages():
+        for message in gate.screen(node.messages(), node.counters):
             match message:
                 case Event():
-                    gate.start(message)
                     planner.reset()
                     state = None
-                case _ if not gate.admits(message):
-                    node.counters.add("from_previous_handover")
                 case RobotState() as measured:
                     state = measured
                 case ReceiverHands() as frame if state is not None:

@@ -11,13 +11,18 @@ from __future__ import annotations
 
 import enum
 import math
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from shared.contract import Message
+from shared.contract import Event, Message
 from shared.errors import ConfigError
 from shared.sim import SimState
+
+if TYPE_CHECKING:
+    from shared.bus import Counters
 
 STUDY_OBJECTS_DEFAULT = ("clothes", "book", "stool")
 
@@ -143,3 +148,19 @@ class EpisodeGate:
 
     def admits(self, message: Message) -> bool:
         return message.origin >= self.started_s
+
+    def screen(self, messages: Iterable[Message], counters: Counters) -> Iterator[Message]:
+        """A service's inputs, less what is still in flight from the previous handover.
+
+        ``event/handover_start`` passes (and starts the new handover); any other
+        message that descends from before it is counted as ``from_previous_handover``
+        and dropped. Keep one gate per service: it remembers the start across calls.
+        """
+        for message in messages:
+            if isinstance(message, Event) and message.kind == "handover_start":
+                self.start(message)
+            elif not self.admits(message):
+                counters.add("from_previous_handover")
+                continue
+            yield message
+

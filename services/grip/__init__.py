@@ -32,13 +32,10 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
         node.subscribe(RobotState)
         node.subscribe(Event, "handover_start")
         publish = node.publisher(GripPlan)
-        for message in node.messages():
+        for message in gate.screen(node.messages(), node.counters):
             match message:
                 case Event():
-                    gate.start(message)
                     needs_reset = True
-                case _ if not gate.admits(message):
-                    node.counters.add("from_previous_handover")
                 case RobotState(hands=hands) if needs_reset:
                     step.reset(hands.left, hands.right)
                     needs_reset = False

@@ -45,15 +45,12 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
         node.subscribe(RobotState)
         node.subscribe(Event, "handover_start")
         publish = node.publisher(RobotCommand)
-        for message in node.messages():
+        for message in gate.screen(node.messages(), node.counters):
             match message:
                 case Event():
-                    gate.start(message)
                     gripper.reset()
                     ik.reset()
                     state, hold_pending = None, True
-                case _ if not gate.admits(message):
-                    node.counters.add("from_previous_handover")
                 case RobotState() as measured:
                     state = measured
                     if hold_pending and all(state.held_by_robot or (False,)):

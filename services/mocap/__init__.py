@@ -62,8 +62,8 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
     index = 0
     source = build_source(config, index)
     object_detail: dict[str, Any] = {}
-    gate = EpisodeGate()
     observation: ObjectObservation | None = None
+    gate = EpisodeGate()
     with service_node("mocap", tree) as node:
         node.subscribe(RobotState)
         node.subscribe(Event, "handover_start")
@@ -71,16 +71,15 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
         ticker = Ticker(period_s)
         try:
             while not node.stop.is_set():
-                for message in node.messages(until_s=ticker.next_s):
+                for message in gate.screen(node.messages(until_s=ticker.next_s), node.counters):
                     match message:
                         case Event(detail=detail):
-                            gate.start(message)
                             object_detail = detail or {}
                             index += 1
                             if config.source == "synthetic" and config.varied:
                                 source.close()
                                 source = build_source(config, index)
-                        case RobotState() as state if gate.admits(state):
+                        case RobotState() as state:
                             observation = _observe(state, object_detail)
                 frame = source.next_frame(time.monotonic(), scene=observation)
                 if frame is None or frame.stale:

@@ -85,10 +85,8 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
         monitor = start(index)
         ticker = Ticker(period_s)
         while not node.stop.is_set():
-            for message in node.messages(until_s=ticker.next_s):
+            for message in gate.screen(node.messages(until_s=ticker.next_s), node.counters):
                 match message:
-                    case RobotCommand() if not gate.admits(message):
-                        node.counters.add("from_previous_handover")
                     case RobotCommand(q=q, gripper=gripper):
                         simulator.apply_command(q, gripper)
                     case ReceiverHands(left=left, right=right):

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from shared.bus import BusConfig, open_client_session
-from shared.contract import RobotCommand, RobotState
+from shared.contract import ReceiverHands, RobotCommand, RobotState
 from shared.demo.cell import LocalCell
 from shared.demo.monitor import CellMonitor
 from shared.robot import arm_joint_limits, bimanual_urdf
@@ -31,11 +31,16 @@ def test_robot_holds_the_object_still_when_mocap_dies(tmp_path):
     session = open_client_session(BusConfig(cell=cell.cell, connect=(cell.endpoint,)))
     monitor = CellMonitor(session, cell.cell)
     try:
-        # a receiver that hesitates long enough for the robot to be mid-motion when mocap dies
         for name, args in (("sim", ["--objects", "dishes"]), ("mocap", ["--receiver-height", "1.75"]),
                            ("hsmm", []), ("grip", []), ("ik", [])):
             cell.start(name, *args)
-        _wait(lambda: len(monitor.trace.of(RobotCommand)) > 20, 90, "the first commands")
+        def mid_reach() -> bool:
+            frames, states = monitor.trace.of(ReceiverHands), monitor.trace.of(RobotState)
+            return (len(monitor.trace.of(RobotCommand)) > 20 and frames and states
+                    and frames[-1].message.phase == "reach" and all(states[-1].message.held_by_robot)
+                    and not any(states[-1].message.held_by_receiver))
+
+        _wait(mid_reach, 90, "the robot moving toward a reaching receiver")
         cell.processes["mocap"].send_signal(signal.SIGKILL)
         killed_s = time.time()
         time.sleep(4.0)

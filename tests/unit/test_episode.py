@@ -55,3 +55,17 @@ def test_an_episode_needs_objects_and_a_positive_timeout():
         EpisodeConfig(objects=())
     with pytest.raises(ConfigError):
         EpisodeConfig(timeout_s=0.0)
+
+
+def test_screen_drops_and_counts_what_precedes_the_start():
+    from shared.bus import Counters
+
+    counters = Counters()
+    start = Event(kind="handover_start", stamp=100.0, origin=100.0)
+    stale = ReceiverHands(left=[1, 0, 1], right=[1, 0.3, 1], stamp=100.1, origin=99.5)
+    fresh = ReceiverHands(left=[1, 0, 1], right=[1, 0.3, 1], stamp=100.2, origin=100.2)
+    gate = EpisodeGate()
+    assert list(gate.screen([start, stale], counters)) == [start]
+    assert list(gate.screen([stale, fresh], counters)) == [fresh]  # the start is remembered
+    assert counters.snapshot()["from_previous_handover"] == 2
+
