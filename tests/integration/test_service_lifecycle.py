@@ -85,3 +85,39 @@ def test_every_service_and_command_has_help():
         module = subprocess.run([sys.executable, "-m", f"services.{name}", "--help"], cwd=REPO,
                                 capture_output=True, text=True, timeout=60)
         assert module.returncode == 0, (name, module.stderr)
+
+
+def test_a_service_reconnects_when_the_router_restarts(tmp_path):
+    from tests.conftest import free_port, wait_for_port
+
+    port = free_port()
+    endpoint = f"tcp/127.0.0.1:{port}"
+
+    def start_router() -> subprocess.Popen:
+        router = subprocess.Popen([sys.executable, "-m", "services.router", "--listen", endpoint], cwd=REPO)
+        wait_for_port(port)
+        return router
+
+    router = start_router()
+    recording = tmp_path / "r.mcap"
+    service = subprocess.Popen(
+        [sys.executable, "-m", "services.recorder", "--connect", endpoint, "--out", str(recording)], cwd=REPO
+    )
+    try:
+        time.sleep(2.0)
+        router.send_signal(signal.SIGTERM)
+        router.wait(timeout=5)
+        time.sleep(1.0)
+        router = start_router()
+        time.sleep(4.0)  # the client session finds the new router by itself
+        published = run_cli("pub", "handover/cell0/mocap/receiver", '{"left": [1, 0, 1], "right": [1, 0.3, 1]}',
+                            "--connect", endpoint)
+        assert published.returncode == 0, published.stderr
+        time.sleep(1.0)
+    finally:
+        service.send_signal(signal.SIGTERM)
+        service.wait(timeout=5)
+        router.send_signal(signal.SIGTERM)
+        router.wait(timeout=5)
+    info = json.loads(run_cli("info", str(recording), "--json").stdout)
+    assert info["channels"]["handover/cell0/mocap/receiver"]["messages"] == 1
