@@ -15,7 +15,7 @@ from typing import Any
 
 import zenoh
 
-from shared.config import REPO_ROOT
+from shared.config import REPO_ROOT, build
 from shared.contract import check_name
 from shared.errors import ConfigError
 
@@ -54,8 +54,6 @@ class BusConfig:
     @classmethod
     def from_tree(cls, tree: dict[str, Any]) -> BusConfig:
         """Build from the merged configuration tree (``cell`` + ``bus`` section)."""
-        from shared.config import build
-
         raw = dict(tree.get("bus") or {})
         raw.setdefault("cell", tree.get("cell", cls.cell))
         raw.setdefault("config_dir", tree.get("config_dir", cls.config_dir))

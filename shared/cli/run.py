@@ -11,16 +11,9 @@ from shared.config import add_config_args, config_from_args
 from shared.runtime import configure_logging
 
 
-def available_services() -> dict[str, ModuleType]:
-    """The service packages that exist in this build, by name."""
-    modules = {}
-    for name in SERVICE_NAMES:
-        try:
-            modules[name] = importlib.import_module(f"services.{name}")
-        except ModuleNotFoundError as error:
-            if error.name != f"services.{name}":
-                raise
-    return modules
+def service_modules() -> dict[str, ModuleType]:
+    """Every service package by name (light imports: heavy ones happen in ``run``)."""
+    return {name: importlib.import_module(f"services.{name}") for name in SERVICE_NAMES}
 
 
 def add_service_parser(parser: argparse.ArgumentParser, module: ModuleType) -> None:
@@ -34,7 +27,7 @@ def add_service_parser(parser: argparse.ArgumentParser, module: ModuleType) -> N
 def add_run_command(subparsers: argparse._SubParsersAction) -> None:
     run = subparsers.add_parser("run", help="run one service in the foreground")
     services = run.add_subparsers(dest="service", required=True, metavar="SERVICE")
-    for name, module in available_services().items():
+    for name, module in service_modules().items():
         add_service_parser(services.add_parser(name, help=module.HELP, description=module.HELP), module)
     run.set_defaults(handler=run_service)
 
