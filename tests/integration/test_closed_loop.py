@@ -48,3 +48,30 @@ def test_demo_records_an_mcap_that_info_can_read(tmp_path):
                 "event/handover_end"):
         assert channels[f"handover/demo/{key}"]["messages"] > 0, key
         assert channels[f"handover/demo/{key}"]["invalid"] == 0, key
+
+
+def _egl_problem() -> str | None:
+    """Why offscreen EGL rendering cannot work here, or None when it can."""
+    import os
+    import subprocess
+    import sys
+
+    probe = subprocess.run(
+        [sys.executable, "-c", "import mujoco; mujoco.GLContext(8, 8).make_current()"],
+        env={**os.environ, "MUJOCO_GL": "egl"}, capture_output=True, text=True, timeout=60,
+    )
+    return None if probe.returncode == 0 else probe.stderr.strip()[-300:]
+
+
+def test_demo_renders_a_video_on_request(tmp_path):
+    problem = _egl_problem()
+    if problem is not None:
+        pytest.skip(f"no offscreen OpenGL (MUJOCO_GL=egl): {problem}")
+    result = run_cli("demo", "--handovers", "1", "--video", "--out", str(tmp_path), "--json", timeout_s=300)
+    assert result.returncode == 0, result.stderr[-3000:]
+    video = tmp_path / "handover.gif"
+    assert json.loads(result.stdout)["video"] == str(video)
+    from PIL import Image
+
+    with Image.open(video) as gif:
+        assert gif.n_frames >= 5 and gif.size == (480, 360)
