@@ -4,8 +4,8 @@ Everything a service subscribes to lands, already decoded and validated, in
 one bounded inbox, so the service loop stays boring: take the next message,
 branch on its type, publish. Invalid messages are counted, logged once per
 kind and dropped; so are messages older than ``max_age_s``. When the inbox is
-full the oldest entry is dropped and counted as stale: a control loop wants
-the newest data, not a backlog.
+full the oldest periodic entry is dropped and counted as stale (a control loop
+wants the newest data, not a backlog); events are kept.
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ import zenoh
 
 from shared.bus.session import BusConfig, open_client_session
 from shared.contract import (
+    Event,
     Message,
     ServiceStats,
     alive_key,
@@ -196,10 +197,20 @@ class Node:
             return
         with self._inbox_ready:
             if len(self._inbox) >= self.config.inbox_depth:
-                self._inbox.popleft()
-                self.counters.add("dropped_stale")
+                self._drop_oldest_sample()
             self._inbox.append(Received(key, message))
             self._inbox_ready.notify()
+
+    def _drop_oldest_sample(self) -> None:
+        """Make room: the oldest periodic message goes, events stay (a missed
+        ``handover_start`` would leave a service in the previous handover)."""
+        for index, entry in enumerate(self._inbox):
+            if not isinstance(entry.message, Event):
+                del self._inbox[index]
+                break
+        else:
+            self._inbox.popleft()
+        self.counters.add("dropped_stale")
 
     def _publish_stats(self, stats: Publisher) -> None:
         while not self.stop.wait(self.config.stats_period_s):

@@ -116,3 +116,28 @@ def test_tools_fail_fast_with_a_clear_error_when_no_router_listens():
     assert result.returncode == 2
     assert "cannot reach the Zenoh router" in result.stderr
     assert "Traceback" not in result.stderr
+
+
+def test_a_full_inbox_drops_old_samples_but_keeps_events(cell):
+    from shared.contract import Event
+
+    config = BusConfig(cell=cell.cell, connect=(cell.endpoint,), inbox_depth=8)
+    with Node("sink", config) as sink, Node("source", config) as source:
+        sink.subscribe(ReceiverHands)
+        sink.subscribe(Event, "handover_start")
+        frames = source.publisher(ReceiverHands)
+        events = source.publisher(Event, "handover_start")
+        time.sleep(0.5)
+        frames.put(ReceiverHands(left=[1, 0, 1], right=[1, 0.3, 1]))
+        events.put(Event(kind="handover_start", detail={"index": 1}))
+        for i in range(50):
+            frames.put(ReceiverHands(left=[1, 0, 1 + i / 100], right=[1, 0.3, 1]))
+        time.sleep(1.0)
+        kept = []
+        while (received := sink.receive(timeout_s=0.2)) is not None:
+            kept.append(received.message)
+        counters = sink.counters.snapshot()
+    assert [m.kind for m in kept if isinstance(m, Event)] == ["handover_start"]
+    assert len(kept) == 8
+    assert kept[-1].left[2] == 1.49  # the newest frames survive
+    assert counters["dropped_stale"] == 52 - 8
