@@ -67,7 +67,7 @@ baseline:                # the paper's comparison controller
 
 sim:                     # the MuJoCo cell (see docs/sim.md for every gain)
   timestep_s: 0.002      # physics at 500 Hz
-  attach_distance_m: 0.005
+  attach_distance_m: 0.01
   drop_height_m: 0.2
 
 episode:                 # how the simulated cell runs handovers

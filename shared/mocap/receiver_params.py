@@ -34,7 +34,7 @@ class GraspPoints:
     faces -x, so its left hand is on the -y side.
     """
 
-    near_face_offset_m: float = 0.049
+    near_face_offset_m: float = 0.052
     lateral_fraction: float = 0.6
     height_offset_m: float = 0.0
     palm_half_thickness_m: float = 0.012

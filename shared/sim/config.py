@@ -60,7 +60,7 @@ class SimConfig:
     gripper_force_n: float = 70.0
     gripper_armature_kg: float = 0.05
     weld_timeconst_s: float = 0.01
-    attach_distance_m: float = 0.005
+    attach_distance_m: float = 0.01
     grip_tolerance_m: float = 0.005
     drop_height_m: float = 0.2
     drop_speed_mps: float = 0.5
