@@ -115,7 +115,7 @@ class _HoldLast:
 class _PlannerBase(Planner):
     """Shared missing-data handling and plan integration; subclasses provide the velocity law."""
 
-    def __init__(self, rate_hz: float, n_states: int, prior: NDArray[np.float64], max_lead_m: float) -> None:
+    def __init__(self, rate_hz: float, prior: NDArray[np.float64], max_lead_m: float) -> None:
         if not rate_hz > 0:
             raise ValueError("rate_hz must be positive")
         if not max_lead_m > 0:
@@ -123,7 +123,6 @@ class _PlannerBase(Planner):
         self.rate_hz = rate_hz
         self.max_lead_m = max_lead_m
         self._prior = prior
-        self._n_states = n_states
         self.reset()
 
     def reset(self) -> None:
@@ -181,7 +180,7 @@ class HsmmPlanner(_PlannerBase):
         self._features = OnlineFeatures(model.layout, rate, model.dist_ref_m)
         self._forward = OnlineForward(model.hsmm.marginal(model.input_dims), rate)
         self._gmr = GmrRegressor.from_joint(model.hsmm.means, model.hsmm.covs, model.input_dims, model.output_dims)
-        super().__init__(rate, model.hsmm.n_states, model.hsmm.init, max_lead_m)
+        super().__init__(rate, model.hsmm.init, max_lead_m)
 
     def reset(self) -> None:
         super().reset()
@@ -217,7 +216,7 @@ class BaselinePlanner(_PlannerBase):
                  max_lead_m: float = DEFAULT_MAX_LEAD_M) -> None:
         self.controller = StraightLineController(speed_limit_mps, standoff_m)
         self._home_controller = StraightLineController(speed_limit_mps, 0.0)
-        super().__init__(rate_hz, 3, np.array([1.0, 0.0, 0.0]), max_lead_m)
+        super().__init__(rate_hz, np.array([1.0, 0.0, 0.0]), max_lead_m)
 
     def reset(self) -> None:
         super().reset()
