@@ -5,7 +5,8 @@ receiver sees the object through ``robot/state`` (it reaches for the object
 where it is and lets the robot's release end its hold); with ``varied`` it is a
 new, seeded person at every ``event/handover_start``. Stale or missing frames
 are counted and not published: downstream services then hold, rather than act
-on old positions.
+on old positions. With OptiTrack, the client's own counts (frames, untracked,
+malformed, stale events) appear in the stats as ``natnet_*``.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from shared.contract import RobotState
-from shared.mocap import ObjectObservation
+from shared.mocap import NatNetClient, ObjectObservation
 
 HELP = "receiver hands: synthetic reactive receiver (default), demo replay or OptiTrack NatNet -> mocap/receiver"
 
@@ -91,6 +92,9 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
                         object=None if frame.object is None else frame.object.tolist(),
                         phase=None if frame.phase is None else str(frame.phase),
                     ))
+                if isinstance(source, NatNetClient):
+                    for name, value in dataclasses.asdict(source.counters).items():
+                        node.counters.set(f"natnet_{name}", value)
                 if ticker.advance():
                     node.counters.add("overruns")
         finally:

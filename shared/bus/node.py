@@ -50,6 +50,11 @@ class Counters:
         with self._lock:
             self._values[name] = self._values.get(name, 0) + amount
 
+    def set(self, name: str, value: int) -> None:
+        """Mirror a count kept elsewhere (e.g. a mocap client's own counters)."""
+        with self._lock:
+            self._values[name] = value
+
     def snapshot(self) -> dict[str, int]:
         with self._lock:
             return dict(self._values)

@@ -66,6 +66,7 @@ def test_natnet_source_publishes_what_a_motive_server_streams(cell):
             "--set", "mocap.natnet.multicast=false",
         )
         frames = _echo(cell, 10)
+        listing = cell.cli("list", "--json", "--wait", "1.2")
     finally:
         stop.set()
         streamer.join(timeout=2)
@@ -73,3 +74,5 @@ def test_natnet_source_publishes_what_a_motive_server_streams(cell):
     # Motive y-up (0.6, 1.1, 0.2) becomes the robot frame's (0.6, -0.2, 1.1)
     np.testing.assert_allclose(frames[-1]["left"], [0.6, -0.2, 1.1], atol=1e-5)
     np.testing.assert_allclose(frames[-1]["right"], [0.6, 0.2, 1.1], atol=1e-5)
+    counters = json.loads(listing.stdout)["services"]["mocap"]
+    assert counters["natnet_frames"] >= 10 and counters["natnet_malformed"] == 0
