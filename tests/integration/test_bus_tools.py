@@ -139,5 +139,8 @@ def test_a_full_inbox_drops_old_samples_but_keeps_events(cell):
         counters = sink.counters.snapshot()
     assert [m.kind for m in kept if isinstance(m, Event)] == ["handover_start"]
     assert len(kept) == 8
-    assert kept[-1].left[2] == 1.49  # the newest frames survive
+    # Zenoh orders samples per key, not across keys: the event may arrive after
+    # the frames, so check the frames alone. The seven newest survive, in order.
+    heights = [m.left[2] for m in kept if isinstance(m, ReceiverHands)]
+    assert heights == pytest.approx([1 + i / 100 for i in range(43, 50)])
     assert counters["dropped_stale"] == 52 - 8
