@@ -2,9 +2,10 @@
 
 Runs when the image exists (built by `make image`) or when HANDOVER_COMPOSE_TEST=1
 (then compose builds it, which needs `make image`'s base image and wheelhouse);
-otherwise it skips: CI does not build images. HANDOVER_COMPOSE_TEST=0 always skips. The cell runs as its own compose
-project on a free host port and writes its recording into a temporary folder, so it
-never collides with a cell started by hand (`docker compose up`, port 7447).
+otherwise it skips. `.ci/run` builds the image first wherever a Docker engine runs.
+HANDOVER_COMPOSE_TEST=0 always skips. The cell runs as its own compose project on a
+free host port and writes its recording into a temporary folder, so it never collides
+with a cell started by hand (`docker compose up`, port 7447).
 """
 
 from __future__ import annotations
