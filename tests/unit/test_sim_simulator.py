@@ -26,6 +26,32 @@ def test_servos_track_a_commanded_posture(sim: Simulator) -> None:
     np.testing.assert_allclose(state.gripper, [0.08, 0.08], atol=2e-3)
 
 
+def _ramp_lag_rad(sim: Simulator, speed_rad_s: float, *, burst: bool = False) -> float:
+    """Largest tracking error while 50 Hz commands move four joints at ``speed_rad_s``.
+    ``burst`` sends every command twice (a delayed pair arriving within one instant)."""
+    q0 = sim.reset("book").q
+    direction = np.zeros(14)
+    direction[[0, 3, 7, 10]] = 1.0
+    lags = []
+    for k in range(1, 26):
+        q = q0 + direction * speed_rad_s * k * 0.02
+        for _ in range(2 if burst else 1):
+            sim.apply_command(q, [0.08, 0.08])  # released: the arms move free of the object
+        lags.append(float(np.max(np.abs(sim.step(0.02).q - q))))
+    return max(lags[5:])  # past the start-up transient
+
+
+def test_servos_track_a_moving_command_with_velocity_feedforward() -> None:
+    from shared.sim import SimConfig
+
+    feedforward = SimConfig(velocity_feedforward=True)
+    with_ff = _ramp_lag_rad(Simulator(feedforward), 0.4)
+    without = _ramp_lag_rad(Simulator(), 0.4)  # the default
+    assert without == pytest.approx(0.1 * 0.4, rel=0.2)  # a PD servo trails by kv/kp x speed
+    assert with_ff < 0.01  # what is left is the 20 ms hold of each command
+    assert _ramp_lag_rad(Simulator(feedforward), 0.4, burst=True) == pytest.approx(with_ff, abs=1e-4)
+
+
 def test_robot_holds_the_heaviest_object_rigidly(sim: Simulator) -> None:
     start = sim.reset("dishes")
     assert sim.obj.mass_kg == pytest.approx(1.61)
