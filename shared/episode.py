@@ -60,6 +60,7 @@ class EpisodeReport:
     duration_s: float
     robot_hold_width_error_max_m: float
     robot_hold_width_error_mean_m: float
+    hand_speed_max_mps: float
     released_at_s: float | None
 
     def detail(self) -> dict[str, float | int | bool | str]:
@@ -72,6 +73,7 @@ class EpisodeReport:
             "duration_s": round(self.duration_s, 4),
             "robot_hold_width_error_max_m": self.robot_hold_width_error_max_m,
             "robot_hold_width_error_mean_m": self.robot_hold_width_error_mean_m,
+            "hand_speed_max_mps": round(self.hand_speed_max_mps, 4),
         }
         if self.released_at_s is not None:
             detail["released_at_s"] = round(self.released_at_s, 4)
@@ -82,7 +84,9 @@ class EpisodeMonitor:
     """Watches simulator states of one handover and says when and how it ended.
 
     It also measures the grip width error while the robot alone holds the
-    object (both grippers, no receiver hand): the quantity the grip QP exists for.
+    object (both grippers, no receiver hand): the quantity the grip QP exists for;
+    and the robot hands' peak speed while they hold it, to set beside the human
+    givers' (how human-like the motion is, not only whether it works).
     """
 
     def __init__(self, config: EpisodeConfig, *, index: int, object_name: str, start: SimState) -> None:
@@ -93,12 +97,19 @@ class EpisodeMonitor:
         self._initial_width_m = start.grip_width_m
         self._width_errors_m: list[float] = []
         self._released_at_s: float | None = None
+        self._last = start
+        self._hand_speed_max_mps = 0.0
 
     def update(self, state: SimState) -> EpisodeReport | None:
         """The report once the handover has ended, else None."""
         elapsed_s = state.time_s - self._start_s
         if all(state.object_held_by_robot) and not any(state.object_held_by_receiver):
             self._width_errors_m.append(abs(state.grip_width_m - self._initial_width_m))
+        if state.robot_holds and state.time_s > self._last.time_s:
+            dt_s = state.time_s - self._last.time_s
+            speed_mps = max(float(np.linalg.norm(state.hands[s] - self._last.hands[s])) / dt_s for s in state.hands)
+            self._hand_speed_max_mps = max(self._hand_speed_max_mps, speed_mps)
+        self._last = state
         if self._released_at_s is None and not state.robot_holds:
             self._released_at_s = elapsed_s
         if state.object_dropped:
@@ -124,6 +135,7 @@ class EpisodeMonitor:
             elapsed_s,
             robot_hold_width_error_max_m=max(errors_m),
             robot_hold_width_error_mean_m=sum(errors_m) / len(errors_m),
+            hand_speed_max_mps=self._hand_speed_max_mps,
             released_at_s=self._released_at_s,
         )
 

@@ -32,6 +32,8 @@ def add_command(subparsers: argparse._SubParsersAction) -> None:
     demo.add_argument("--video", action="store_true", help="also render <run folder>/handover.gif (offscreen)")
     demo.add_argument("--out", type=Path, default=None, help="run folder (default: runs/demo-<time>)")
     demo.add_argument("--config", type=Path, default=None, help="configuration file for every service")
+    demo.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                      help="override one entry for every service, e.g. --set control.plan_lead_m=0.02")
     demo.add_argument("--json", action="store_true", help="print only the JSON summary on stdout")
     demo.set_defaults(handler=demo_command)
 
@@ -49,9 +51,11 @@ def demo_command(args: argparse.Namespace) -> int:
     if args.handovers < 1:
         raise CellError(f"--handovers must be >= 1, got {args.handovers}")
     out = args.out or REPO_ROOT / "runs" / time.strftime("demo-%Y%m%d-%H%M%S")
-    tree = load_config(args.config)
+    tree = load_config(args.config, overrides=args.overrides)  # a bad --set fails here, before any spawn
     timeout_s = section(tree, "episode", EpisodeConfig).timeout_s
-    cell = LocalCell(log_dir=out / "logs", extra_args=("--config", str(args.config)) if args.config else ())
+    service_args = (["--config", str(args.config)] if args.config else []) + [
+        arg for override in args.overrides for arg in ("--set", override)]
+    cell = LocalCell(log_dir=out / "logs", extra_args=tuple(service_args))
     mocap_args = ["--seed", str(args.seed)]
     if args.receiver_height is not None:
         mocap_args += ["--receiver-height", str(args.receiver_height)]
@@ -110,10 +114,11 @@ def _progress(total: int):
 
 
 def _print_table(summary: dict) -> None:
-    print(f"{'#':>3} {'object':<10} {'outcome':<10} {'duration [s]':>12} {'hold width err max [mm]':>24}")
+    print(f"{'#':>3} {'object':<10} {'outcome':<10} {'duration [s]':>12} {'hold width err max [mm]':>24}"
+          f" {'peak hand speed [m/s]':>22}")
     for row in summary["per_handover"]:
         print(f"{row['index']:>3} {row['object']:<10} {row['outcome']:<10} {row['duration_s']:>12.2f}"
-              f" {row['robot_hold_width_error_max_m'] * 1000:>24.3f}")
+              f" {row['robot_hold_width_error_max_m'] * 1000:>24.3f} {row['hand_speed_max_mps']:>22.2f}")
     latency = summary["latency_ms"]
     print(f"\n{summary['succeeded']}/{summary['handovers']} succeeded, {summary['dropped']} dropped "
           f"({summary['controller']}); end-to-end latency p50 {latency['p50']} ms, p99 {latency['p99']} ms")

@@ -40,6 +40,7 @@ def summarize(trace: Trace, *, requested: int, controller: str, recording: str |
             "mean": round(float(np.mean(hold_mean_m)) * MM_PER_M, 4) if hold_mean_m else None,
         },
         "planned_grip_width_err_mm": _stats(planned_m, MM_PER_M, ("max", "mean")),
+        "hand_speed_max_mps": _stats([float(d["hand_speed_max_mps"]) for d in ends], 1.0, ("max", "mean")),
         "latency_ms": _stats(trace.latencies_s, MS_PER_S, ("p50", "p99")),
         "recording": recording,
         "per_handover": ends,

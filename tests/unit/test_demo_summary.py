@@ -7,10 +7,11 @@ from shared.demo.monitor import Seen, Trace
 from shared.demo.summary import summarize
 
 
-def _end(index: int, outcome: str, max_m: float, mean_m: float) -> Seen:
+def _end(index: int, outcome: str, max_m: float, mean_m: float, speed_mps: float = 0.3) -> Seen:
     detail = {"index": index, "object": "book", "outcome": outcome, "succeeded": outcome == "succeeded",
               "dropped": outcome == "dropped", "duration_s": 3.0,
-              "robot_hold_width_error_max_m": max_m, "robot_hold_width_error_mean_m": mean_m}
+              "robot_hold_width_error_max_m": max_m, "robot_hold_width_error_mean_m": mean_m,
+              "hand_speed_max_mps": speed_mps}
     return Seen(0.0, Event(kind="handover_end", detail=detail))
 
 
@@ -19,7 +20,7 @@ def test_summary_counts_outcomes_and_converts_units():
     trace.messages["Event"] = [
         _end(0, "succeeded", 0.0004, 0.0001),
         _end(1, "dropped", 0.002, 0.001),
-        _end(2, "timed_out", 0.0001, 0.0001),
+        _end(2, "timed_out", 0.0001, 0.0001, speed_mps=0.0),
     ]
     trace.messages["GripPlan"] = [
         Seen(0.0, GripPlan(left=[0, 0.1, 1], right=[0, -0.1, 1], grip=[0, 0.2, 0], status="qp", width_error_m=2e-6))
@@ -31,6 +32,7 @@ def test_summary_counts_outcomes_and_converts_units():
     assert summary["grip_width_err_mm"] == {"max": pytest.approx(2.0), "mean": pytest.approx(0.4)}
     assert summary["planned_grip_width_err_mm"]["max"] == pytest.approx(0.002)
     assert summary["latency_ms"]["p50"] == pytest.approx(25.0)
+    assert summary["hand_speed_max_mps"] == {"max": pytest.approx(0.3), "mean": pytest.approx(0.2)}
     assert summary["per_service"] == {"ik": {"dropped_invalid": 2}}
 
 

@@ -39,6 +39,7 @@ def test_holding_still_times_out_with_the_grip_width_kept(sim):
     assert report is not None and report.outcome is Outcome.TIMED_OUT
     assert 1.0 < report.duration_s < 1.1
     assert report.robot_hold_width_error_max_m < 1e-3
+    assert report.hand_speed_max_mps < 0.01  # held still: no speed invented from noise
     assert report.released_at_s is None
 
 
