@@ -17,6 +17,13 @@ Missing data (NaN or None) never raises: a non-finite receiver hand is replaced 
 last finite value (before any, the planner holds the robot still and reports the prior
 phase); a non-finite robot hand by the planner's own last prediction; a missing object
 by the midpoint of the robot's hands (the robot holds it until the receiver takes it).
+
+``PlanLimits`` bounds what either velocity law asks for, as a giver's arm would: an
+acceleration limit (a controller that jumps to full speed makes servos overshoot) and,
+while the robot holds the object and the input says where contact happens, an approach
+limit: the object closes on the receiver's nearer hand no faster than the remaining gap
+over ``approach_time_s``, so the robot slows into the hand instead of pushing the object
+into a palm that has already stopped (which strains the grip).
 """
 
 from __future__ import annotations
@@ -33,12 +40,6 @@ from shared.learning.forward import OnlineForward
 from shared.learning.gmr import GmrRegressor
 from shared.learning.model import TrainedModel
 
-DEFAULT_MAX_LEAD_M = 0.01
-"""How far the plan may run ahead of the measured hands [m] before the next step's
-``v * dt`` is added. The simulated Panda lags its command by ~speed x 0.1 s, so at 50 Hz
-this allows ~0.2 m/s; the IK (one QP per cycle from the measured joints, joint speed
-limits) reaches targets up to ~2 cm away exactly and farther ones only partly, which
-breaks the grip width by millimetres."""
 STALL_FRACTION = 0.1
 """The baseline's hands count as met when they close in on the receiver's hands slower
 than this fraction of its speed limit (both are then holding the object, or stuck)."""
@@ -66,6 +67,10 @@ class PlannerInput:
     robot_holds: bool = True
     """False once the robot's grippers have let go of the object (the handover is over for
     the robot); planners that cannot see release from the hands alone use it."""
+    contact_x_m: float | None = None
+    """How far along x (toward the receiver) a receiver hand's tracked point is from the
+    object's centre when the hand touches it: half the object's depth plus the hand's own
+    half-length. None (unknown) turns the approach limit off."""
 
     def __post_init__(self) -> None:
         for name in ("receiver_left", "receiver_right", "robot_left", "robot_right"):
@@ -84,6 +89,33 @@ class PlannerOutput:
     velocity_left: NDArray[np.float64]
     velocity_right: NDArray[np.float64]
     phase: NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class PlanLimits:
+    """Bounds on the planned hands, whatever the velocity law asks (m, s).
+
+    max_lead_m: how far the plan may run ahead of the measured hands before the next
+        step's v x dt is added. A PD-servoed arm trails its command by ~speed x 0.1 s
+        (the simulated Panda without ``sim.velocity_feedforward``), so at 50 Hz 1 cm
+        allows ~0.2 m/s; the IK (one QP per cycle, joint speed limits) reaches targets
+        up to ~2 cm away exactly and farther ones only partly, which strains the grip.
+    max_accel_mps2: largest change of a hand's planned velocity per second; None: no limit.
+    approach_time_s: with ``PlannerInput.contact_x_m``, the object's speed toward the
+        receiver's nearer hand is at most the remaining gap / this; None: no limit.
+    """
+
+    max_lead_m: float = 0.01
+    max_accel_mps2: float | None = None
+    approach_time_s: float | None = None
+
+    def __post_init__(self) -> None:
+        if not self.max_lead_m > 0:
+            raise ValueError("max_lead_m must be positive")
+        for name in ("max_accel_mps2", "approach_time_s"):
+            value = getattr(self, name)
+            if value is not None and not value > 0:
+                raise ValueError(f"{name} must be positive or None")
 
 
 class Planner(ABC):
@@ -115,13 +147,11 @@ class _HoldLast:
 class _PlannerBase(Planner):
     """Shared missing-data handling and plan integration; subclasses provide the velocity law."""
 
-    def __init__(self, rate_hz: float, prior: NDArray[np.float64], max_lead_m: float) -> None:
+    def __init__(self, rate_hz: float, prior: NDArray[np.float64], limits: PlanLimits) -> None:
         if not rate_hz > 0:
             raise ValueError("rate_hz must be positive")
-        if not max_lead_m > 0:
-            raise ValueError("max_lead_m must be positive")
         self.rate_hz = rate_hz
-        self.max_lead_m = max_lead_m
+        self.limits = limits
         self._prior = prior
         self.reset()
 
@@ -129,6 +159,7 @@ class _PlannerBase(Planner):
         self._held = {k: _HoldLast() for k in ("rl", "rr")}
         self._plan: dict[str, NDArray[np.float64] | None] = {"left": None, "right": None}
         self._last_phase = self._prior.copy()
+        self._last_velocity = {"left": np.zeros(3), "right": np.zeros(3)}
 
     def _robot_hand(self, side: str, measured: NDArray[np.float64]) -> NDArray[np.float64] | None:
         """Where one robot hand's next prediction starts: the last prediction, pulled back to
@@ -142,7 +173,8 @@ class _PlannerBase(Planner):
             return measured
         lead = plan - measured
         dist = float(np.linalg.norm(lead))
-        return plan if dist <= self.max_lead_m else measured + lead * (self.max_lead_m / dist)
+        max_lead_m = self.limits.max_lead_m
+        return plan if dist <= max_lead_m else measured + lead * (max_lead_m / dist)
 
     def step(self, obs: PlannerInput) -> PlannerOutput:
         rl, rr = self._held["rl"](obs.receiver_left), self._held["rr"](obs.receiver_right)
@@ -156,11 +188,41 @@ class _PlannerBase(Planner):
         else:
             obj = obs.object if obs.object is not None and np.all(np.isfinite(obs.object)) else 0.5 * (left + right)
             v_left, v_right, phase = self._velocities(rl, rr, left, right, obj, obs.robot_holds)
+            if obs.robot_holds and obs.contact_x_m is not None:
+                v_left, v_right = self._approach_limited(v_left, v_right, rl, rr, obj, obs.contact_x_m)
+        v_left, v_right = self._accel_limited("left", v_left), self._accel_limited("right", v_right)
         dt_s = 1.0 / self.rate_hz
         next_left, next_right = left + v_left * dt_s, right + v_right * dt_s
         self._plan = {"left": next_left, "right": next_right}
         self._last_phase = phase
         return PlannerOutput(obs.time_s, next_left, next_right, v_left, v_right, phase)
+
+    def _approach_limited(self, v_left: NDArray[np.float64], v_right: NDArray[np.float64],
+                          rl: NDArray[np.float64], rr: NDArray[np.float64], obj: NDArray[np.float64],
+                          contact_x_m: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Both hands scaled alike (the grip is kept) so the object's x speed toward the
+        receiver's nearer hand is at most the remaining gap / ``approach_time_s``."""
+        if self.limits.approach_time_s is None:
+            return v_left, v_right
+        gap_m = max(float(min(rl[0], rr[0]) - obj[0]) - contact_x_m, 0.0)
+        allowed_mps = gap_m / self.limits.approach_time_s
+        toward_mps = max(float(v_left[0]), float(v_right[0]))
+        if toward_mps <= allowed_mps:
+            return v_left, v_right
+        scale = allowed_mps / toward_mps
+        return v_left * scale, v_right * scale
+
+    def _accel_limited(self, side: str, velocity: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``velocity`` moved from the hand's last planned velocity by at most max_accel x dt."""
+        if self.limits.max_accel_mps2 is not None:
+            last = self._last_velocity[side]
+            change = velocity - last
+            norm = float(np.linalg.norm(change))
+            max_change = self.limits.max_accel_mps2 / self.rate_hz
+            if norm > max_change:
+                velocity = last + change * (max_change / norm)
+        self._last_velocity[side] = velocity
+        return velocity
 
     @abstractmethod
     def _velocities(self, rl: NDArray[np.float64], rr: NDArray[np.float64], left: NDArray[np.float64],
@@ -173,14 +235,14 @@ class HsmmPlanner(_PlannerBase):
     """Features -> online HSMM forward over the input marginal -> GMR velocities -> clamp."""
 
     def __init__(self, model: TrainedModel, rate_hz: float | None = None, max_speed_mps: float = 1.2, *,
-                 max_lead_m: float = DEFAULT_MAX_LEAD_M) -> None:
+                 limits: PlanLimits = PlanLimits()) -> None:
         self.model = model
         rate = model.rate_hz if rate_hz is None else rate_hz
         self.max_speed_mps = max_speed_mps
         self._features = OnlineFeatures(model.layout, rate, model.dist_ref_m)
         self._forward = OnlineForward(model.hsmm.marginal(model.input_dims), rate)
         self._gmr = GmrRegressor.from_joint(model.hsmm.means, model.hsmm.covs, model.input_dims, model.output_dims)
-        super().__init__(rate, model.hsmm.init, max_lead_m)
+        super().__init__(rate, model.hsmm.init, limits)
 
     def reset(self) -> None:
         super().reset()
@@ -213,10 +275,10 @@ class BaselinePlanner(_PlannerBase):
     handover would only get in the person's way."""
 
     def __init__(self, rate_hz: float, speed_limit_mps: float = 0.5, standoff_m: float = 0.15, *,
-                 max_lead_m: float = DEFAULT_MAX_LEAD_M) -> None:
+                 limits: PlanLimits = PlanLimits()) -> None:
         self.controller = StraightLineController(speed_limit_mps, standoff_m)
         self._home_controller = StraightLineController(speed_limit_mps, 0.0)
-        super().__init__(rate_hz, np.array([1.0, 0.0, 0.0]), max_lead_m)
+        super().__init__(rate_hz, np.array([1.0, 0.0, 0.0]), limits)
 
     def reset(self) -> None:
         super().reset()

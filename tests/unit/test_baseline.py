@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from shared.learning import BaselinePlanner, PlannerInput, StraightLineController
+from shared.learning import BaselinePlanner, PlanLimits, PlannerInput, StraightLineController
 
 
 def test_moves_straight_with_speed_limit_and_stops_at_standoff() -> None:
@@ -65,7 +65,7 @@ def test_reports_transfer_when_the_hands_stop_closing_in() -> None:
 def test_plan_runs_ahead_of_a_lagging_robot_but_stays_within_the_lead() -> None:
     """The prediction integrates from the planner's own plan: a position-servoed arm that
     lags its command must not slow the plan down, and a blocked one must anchor it."""
-    planner = BaselinePlanner(rate_hz=10.0, speed_limit_mps=0.1, standoff_m=0.0, max_lead_m=0.05)
+    planner = BaselinePlanner(rate_hz=10.0, speed_limit_mps=0.1, standoff_m=0.0, limits=PlanLimits(max_lead_m=0.05))
     receiver = {"receiver_left": [1.0, -0.2, 1.0], "receiver_right": [1.0, 0.2, 1.0]}
     robot_left, robot_right = np.array([0.2, 0.2, 1.0]), np.array([0.2, -0.2, 1.0])
     out = planner.step(PlannerInput(0.0, robot_left=robot_left, robot_right=robot_right, **receiver))
@@ -76,4 +76,38 @@ def test_plan_runs_ahead_of_a_lagging_robot_but_stays_within_the_lead() -> None:
         out = planner.step(PlannerInput(0.2 + 0.1 * i, robot_left=robot_left, robot_right=robot_right, **receiver))
     assert np.linalg.norm(out.left - robot_left) == pytest.approx(0.05 + 0.01)
     with pytest.raises(ValueError, match="max_lead_m"):
-        BaselinePlanner(rate_hz=10.0, max_lead_m=0.0)
+        PlanLimits(max_lead_m=0.0)
+
+
+def _drive(planner: BaselinePlanner, steps: int, **inputs) -> list:
+    """``steps`` observations in which the robot follows the plan exactly."""
+    left, right = np.array([0.2, 0.2, 1.0]), np.array([0.2, -0.2, 1.0])
+    outputs = []
+    for i in range(steps):
+        out = planner.step(PlannerInput(0.1 * i, robot_left=left, robot_right=right, **inputs))
+        left, right = out.left, out.right
+        outputs.append(out)
+    return outputs
+
+
+def test_acceleration_limit_ramps_the_planned_speed_up() -> None:
+    receiver = {"receiver_left": [2.0, -0.2, 1.0], "receiver_right": [2.0, 0.2, 1.0]}
+    free = _drive(BaselinePlanner(rate_hz=10.0, speed_limit_mps=1.0, standoff_m=0.0), 6, **receiver)
+    limited = _drive(BaselinePlanner(rate_hz=10.0, speed_limit_mps=1.0, standoff_m=0.0,
+                                     limits=PlanLimits(max_accel_mps2=2.0)), 6, **receiver)
+    assert np.linalg.norm(free[0].velocity_left) == pytest.approx(1.0)  # the paper's law jumps to full speed
+    speeds = [float(np.linalg.norm(out.velocity_left)) for out in limited]
+    np.testing.assert_allclose(speeds, [0.2, 0.4, 0.6, 0.8, 1.0, 1.0], atol=1e-9)
+
+
+def test_approach_limit_slows_the_object_into_the_receivers_hands() -> None:
+    # object centre midway between the robot hands (x 0.2 + travel); contact when the
+    # receiver's hands are 0.3 m further along x; they wait at x 0.6, so the gap is 0.1 m.
+    receiver = {"receiver_left": [0.6, -0.2, 1.0], "receiver_right": [0.6, 0.2, 1.0], "contact_x_m": 0.3}
+    limits = PlanLimits(approach_time_s=0.5)
+    outputs = _drive(BaselinePlanner(rate_hz=10.0, speed_limit_mps=1.0, standoff_m=0.0, limits=limits), 30, **receiver)
+    gaps = [0.6 - out.left[0] - 0.3 for out in outputs]
+    assert outputs[0].velocity_left[0] == pytest.approx(0.1 / 0.5)  # gap / approach time, not 1 m/s
+    assert all(later < earlier for earlier, later in zip(gaps, gaps[1:]))  # always closing in
+    assert 0.0 < gaps[-1] < 0.01  # and never through the hands
+    np.testing.assert_allclose(outputs[5].velocity_left, outputs[5].velocity_right)  # both alike: grip kept
