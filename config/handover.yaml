@@ -73,7 +73,7 @@ planning:                # bounds both planners put on the planned hands (shared
 
 sim:                     # the MuJoCo cell (see docs/sim.md for every gain)
   timestep_s: 0.002      # physics at 500 Hz
-  velocity_feedforward: false  # servos also track the command's velocity (2x the pace, docs/sim.md)
+  velocity_feedforward: false  # true: servos track the commanded trajectory (2-3x the pace, docs/sim.md)
   attach_distance_m: 0.01
   drop_height_m: 0.2
 

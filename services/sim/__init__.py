@@ -49,11 +49,11 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
     from shared.sim import SimConfig, Simulator
 
     mount = dataclasses.replace(section(tree, "robot", MountConfig), collision="mesh")
-    simulator = Simulator(dataclasses.replace(section(tree, "sim", SimConfig), mount=mount))
+    period_s = section(tree, "control", ControlConfig).period_s
+    simulator = Simulator(dataclasses.replace(section(tree, "sim", SimConfig), mount=mount, command_period_s=period_s))
     episode = section(tree, "episode", EpisodeConfig)
     if args.objects:
         episode = dataclasses.replace(episode, objects=tuple(args.objects.split(",")))
-    period_s = section(tree, "control", ControlConfig).period_s
     objects = itertools.cycle(episode.objects)
     video = None
     if args.video is not None:

@@ -34,13 +34,14 @@ class SimConfig:
         same mount. Collision flavour "mesh" (default here) gives the fingers their box
         pads, which is what touches the object; kinematics do not depend on it.
     arm_kp_nm_per_rad / arm_kv_nms_per_rad: per-joint position-servo gains j1..j7.
-    velocity_feedforward: the arm servos also track the velocity of the commanded
-        trajectory (estimated from successive commands, capped at the URDF velocity
-        limits), as Franka's joint controller does with a streamed trajectory. Without
-        it a PD servo trails a moving command by kv/kp x speed (0.1 s with the default
-        gains). Off by default: the closed loop then runs about twice as fast, near the
-        human givers' pace, but the arms' dynamic tracking error lets the grip width
-        drift past 1 mm in some handovers (docs/sim.md).
+    velocity_feedforward: the arm servos track the commanded trajectory, not only its
+        points: each command is ramped in over ``command_period_s`` and the servos get
+        the ramp's velocity too (capped at the URDF velocity limits), as Franka's joint
+        controller tracks a streamed trajectory. Without it a PD servo trails a moving
+        command by kv/kp x speed (0.1 s with the default gains). See
+        ``shared.sim.servo_reference``.
+    command_period_s: the nominal interval between joint commands (the sim service
+        sets it from control.rate_hz).
     arm_armature_kgm2: reflected rotor inertia; also keeps stiff servos stable at 500 Hz.
     gripper_*: servo on each hand's finger joint; the opening is twice the joint travel.
     weld_timeconst_s: stiffness of every grasp weld (MuJoCo solref time constant).
@@ -62,6 +63,7 @@ class SimConfig:
     arm_kp_nm_per_rad: Gains7 = (4500.0, 4500.0, 3500.0, 3500.0, 2000.0, 2000.0, 2000.0)
     arm_kv_nms_per_rad: Gains7 = (450.0, 450.0, 350.0, 350.0, 200.0, 200.0, 200.0)
     velocity_feedforward: bool = False
+    command_period_s: float = 0.02
     arm_armature_kgm2: float = 0.1
     gripper_kp_n_per_m: float = 2000.0
     gripper_kv_ns_per_m: float = 100.0
@@ -85,6 +87,7 @@ class SimConfig:
                 _positive(f"{name}[{i}]", gain)
         for name in (
             "arm_armature_kgm2",
+            "command_period_s",
             "gripper_kp_n_per_m",
             "gripper_kv_ns_per_m",
             "gripper_force_n",

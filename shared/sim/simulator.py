@@ -25,6 +25,7 @@ from shared.sim.grasp import GraspLogic
 from shared.sim.holding import holding_posture
 from shared.objects import HandoverObject, get_object
 from shared.sim.scene import RECEIVER_PARK_M, SIDES, Scene, build_scene
+from shared.sim.servo_reference import ServoReference
 from shared.sim.state import SimState
 
 DEFAULT_OBJECT = "dishes"
@@ -61,25 +62,6 @@ def _held_object_quat_wxyz(data: mujoco.MjData, tcp_bodies: np.ndarray) -> np.nd
     return quat_wxyz
 
 
-class _CommandVelocity:
-    """The commanded trajectory's velocity, from the last command of an earlier instant.
-
-    Several commands may arrive within one physics instant (a burst after a delay):
-    they all difference against the command that was in force before it, so a burst
-    never reads as an infinite speed. A lost command only lengthens the interval.
-    """
-
-    def __init__(self, q: np.ndarray, time_s: float) -> None:
-        self._previous = self._current = (q.copy(), time_s)
-
-    def update(self, q: np.ndarray, time_s: float) -> np.ndarray:
-        if self._current[1] < time_s:
-            self._previous = self._current
-        self._current = (q.copy(), time_s)
-        q_before, t_before = self._previous
-        return (q - q_before) / (time_s - t_before) if time_s > t_before else np.zeros_like(q)
-
-
 class Simulator:
     """Both arms, grippers, one object and the receiver's hands in MuJoCo physics."""
 
@@ -87,10 +69,8 @@ class Simulator:
         self.config = config if config is not None else SimConfig()
         self._scenes: dict[str, Scene] = {}
         self._holding_q: dict[str, np.ndarray] = {}
-        # A position actuator applies kp (ctrl - q) - kv qd; shifting ctrl by kv/kp x the
-        # commanded velocity turns that into kp (q_cmd - q) + kv (qd_cmd - qd).
         gains = np.array(self.config.arm_kv_nms_per_rad) / np.array(self.config.arm_kp_nm_per_rad)
-        self._feedforward_s = np.tile(gains, 2) if self.config.velocity_feedforward else np.zeros(14)
+        self._kv_over_kp_s = np.tile(gains, 2)
         self.reset()
 
     # -- setup -------------------------------------------------------------------------
@@ -148,7 +128,10 @@ class Simulator:
         self._grasps = GraspLogic(scene, self.config)
         self._drops = DropDetector(scene, self.config)
         self._gripper_command_m = np.zeros(2)
-        self._commands = _CommandVelocity(q, float(data.time))
+        self._servo = ServoReference(q, float(data.time), period_s=self.config.command_period_s,
+                                     kv_over_kp_s=self._kv_over_kp_s,
+                                     velocity_limit_rad_s=index.arm_velocity_rad_s,
+                                     feedforward=self.config.velocity_feedforward)
         self._receiver_grasping = True
         self._dropped = False
         self._rejected_commands = self._clamped_commands = self._rejected_receiver = 0
@@ -175,9 +158,8 @@ class Simulator:
         gripper_clamped = np.clip(gripper_cmd, 0.0, index.gripper_max_opening_m)
         if not (np.array_equal(q_clamped, q_cmd) and np.array_equal(gripper_clamped, gripper_cmd)):
             self._clamped_commands += 1
-        qd_cmd = np.clip(self._commands.update(q_clamped, float(self._data.time)),
-                         -index.arm_velocity_rad_s, index.arm_velocity_rad_s)
-        self._data.ctrl[index.arm_actuators] = q_clamped + self._feedforward_s * qd_cmd
+        self._servo.command(q_clamped, float(self._data.time))
+        self._data.ctrl[index.arm_actuators] = self._servo.ctrl(float(self._data.time))
         self._data.ctrl[index.gripper_actuators] = 0.5 * gripper_clamped
         self._gripper_command_m = gripper_clamped
         return True
@@ -205,6 +187,7 @@ class Simulator:
             raise ConfigError(f"duration_s={duration_s} must be finite and > 0")
         model, data, index = self._scene.model, self._data, self._scene.index
         for _ in range(max(1, round(duration_s / model.opt.timestep))):
+            data.ctrl[index.arm_actuators] = self._servo.ctrl(float(data.time))
             self._grasps.update(data, self._gripper_command_m, self._receiver_grasping)
             mujoco.mj_step(model, data)
         held = bool(np.any(data.eq_active[index.robot_welds]) or np.any(data.eq_active[index.receiver_welds]))

@@ -129,3 +129,16 @@ def test_step_duration_must_be_positive(sim: Simulator) -> None:
     sim.reset("book")
     with pytest.raises(ConfigError):
         sim.step(0.0)
+
+
+def test_servo_ramp_stops_at_the_last_command_and_respects_the_velocity_limit() -> None:
+    from shared.sim.servo_reference import ServoReference
+
+    reference = ServoReference(np.zeros(1), 0.0, period_s=0.02, kv_over_kp_s=np.array([0.1]),
+                               velocity_limit_rad_s=np.array([2.0]), feedforward=True)
+    reference.command(np.array([0.02]), 0.0)  # 1 rad/s over one period
+    assert reference.ctrl(0.01)[0] == pytest.approx(0.01 + 0.1 * 1.0)  # halfway, plus kv/kp x velocity
+    assert reference.ctrl(0.05)[0] == pytest.approx(0.02)  # no further command: it stops, no push on
+    reference.command(np.array([1.02]), 1.0)  # 1 rad in 20 ms would be 50 rad/s: takes 0.5 s instead
+    assert reference.ctrl(1.25)[0] == pytest.approx(0.52 + 0.1 * 2.0)
+    assert reference.ctrl(2.0)[0] == pytest.approx(1.02)
