@@ -26,30 +26,39 @@ def test_servos_track_a_commanded_posture(sim: Simulator) -> None:
     np.testing.assert_allclose(state.gripper, [0.08, 0.08], atol=2e-3)
 
 
-def _ramp_lag_rad(sim: Simulator, speed_rad_s: float, *, burst: bool = False) -> float:
-    """Largest tracking error while 50 Hz commands move four joints at ``speed_rad_s``.
-    ``burst`` sends every command twice (a delayed pair arriving within one instant)."""
+def _ramp(sim: Simulator, speed_rad_s: float, *, jitter: bool = False) -> tuple[float, float]:
+    """(largest tracking error, largest joint speed) while 50 Hz commands move four joints
+    at ``speed_rad_s``. ``jitter``: every fifth command comes a tick late, with the next."""
     q0 = sim.reset("book").q
     direction = np.zeros(14)
     direction[[0, 3, 7, 10]] = 1.0
-    lags = []
+    lags, speeds, late = [], [], None
     for k in range(1, 26):
         q = q0 + direction * speed_rad_s * k * 0.02
-        for _ in range(2 if burst else 1):
-            sim.apply_command(q, [0.08, 0.08])  # released: the arms move free of the object
-        lags.append(float(np.max(np.abs(sim.step(0.02).q - q))))
-    return max(lags[5:])  # past the start-up transient
+        if jitter and k % 5 == 0:
+            late = q
+        else:
+            for command in ([late, q] if late is not None else [q]):
+                sim.apply_command(command, [0.08, 0.08])  # released: the arms move free of the object
+            late = None
+        state = sim.step(0.02)
+        lags.append(float(np.max(np.abs(state.q - q))))
+        speeds.append(float(np.max(np.abs(state.qd))))
+    return max(lags[5:]), max(speeds[5:])  # past the start-up transient
 
 
 def test_servos_track_a_moving_command_with_velocity_feedforward() -> None:
     from shared.sim import SimConfig
 
     feedforward = SimConfig(velocity_feedforward=True)
-    with_ff = _ramp_lag_rad(Simulator(feedforward), 0.4)
-    without = _ramp_lag_rad(Simulator(), 0.4)  # the default
+    with_ff, _ = _ramp(Simulator(feedforward), 0.4)
+    without, _ = _ramp(Simulator(), 0.4)  # the default
     assert without == pytest.approx(0.1 * 0.4, rel=0.2)  # a PD servo trails by kv/kp x speed
-    assert with_ff < 0.01  # what is left is the 20 ms hold of each command
-    assert _ramp_lag_rad(Simulator(feedforward), 0.4, burst=True) == pytest.approx(with_ff, abs=1e-4)
+    assert with_ff < 0.005
+    # a late command and the next arriving together are played in turn, not rushed
+    lag, top_speed = _ramp(Simulator(feedforward), 0.4, jitter=True)
+    assert top_speed < 1.25 * 0.4
+    assert lag < 0.4 * 0.02 + 0.005  # at most a period behind
 
 
 def test_robot_holds_the_heaviest_object_rigidly(sim: Simulator) -> None:
