@@ -13,6 +13,7 @@ import socket
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -23,6 +24,22 @@ from shared.errors import HandoverError
 
 class CellError(HandoverError):
     """A service of the local cell failed to start or died."""
+
+
+def wait_for_services(session, cell: str, names: list[str], timeout_s: float = 90.0,
+                      while_waiting: Callable[[], None] = lambda: None) -> None:
+    """Block until each named service of ``cell`` has its liveliness token on the bus
+    (a service declares it once it is ready); ``while_waiting`` may raise to give up early."""
+    deadline = time.monotonic() + timeout_s
+    missing = set(names)
+    while missing:
+        while_waiting()
+        replies = session.liveliness().get(f"{ROOT}/{cell}/{ALIVE}/*", timeout=1.0)
+        missing -= {str(reply.ok.key_expr).rsplit("/", 1)[-1] for reply in replies if reply.ok is not None}
+        if missing and time.monotonic() > deadline:
+            raise CellError(f"{', '.join(sorted(missing))} did not come up within {timeout_s:.0f} s")
+        if missing:
+            time.sleep(0.2)
 
 
 def free_tcp_endpoint() -> str:
@@ -67,16 +84,7 @@ class LocalCell:
 
     def wait_until_alive(self, session, names: list[str], timeout_s: float = 90.0) -> None:
         """Block until each named service's liveliness token is on the bus."""
-        deadline = time.monotonic() + timeout_s
-        missing = set(names)
-        while missing:
-            self.check_alive()
-            replies = session.liveliness().get(f"{ROOT}/{self.cell}/{ALIVE}/*", timeout=1.0)
-            missing -= {str(reply.ok.key_expr).rsplit("/", 1)[-1] for reply in replies if reply.ok is not None}
-            if missing and time.monotonic() > deadline:
-                raise CellError(f"{', '.join(sorted(missing))} did not come up within {timeout_s:.0f} s")
-            if missing:
-                time.sleep(0.2)
+        wait_for_services(session, self.cell, names, timeout_s, while_waiting=self.check_alive)
 
     def check_alive(self) -> None:
         """Raise with the end of its log if any service has exited."""

@@ -10,6 +10,7 @@ import msgpack
 import pytest
 
 from shared.bus import BusConfig, Node
+from shared.demo.cell import wait_for_services
 from shared.contract import ReceiverHands, decode
 from tests.conftest import run_cli
 from shared.recording import LoggedSample, McapLog, read_samples, replay, summarize
@@ -20,9 +21,10 @@ pytestmark = pytest.mark.integration
 def test_recorder_keeps_every_sample_including_invalid_ones(cell, tmp_path):
     out = tmp_path / "run.mcap"
     recorder = cell.service("recorder", "--out", str(out))
-    time.sleep(2.0)
     config = BusConfig(cell=cell.cell, connect=(cell.endpoint,))
     with Node("probe", config) as node:
+        wait_for_services(node.session, cell.cell, ["recorder"])
+        time.sleep(0.5)  # the token is declared just before the service subscribes
         publisher = node.publisher(ReceiverHands)
         for i in range(20):
             publisher.put(ReceiverHands(left=[1, 0.2, 1 + i / 100], right=[1, -0.2, 1]))

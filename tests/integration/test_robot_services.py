@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from shared.bus import BusConfig, Node
+from shared.demo.cell import wait_for_services
 from shared.contract import (
     GripPlan,
     HandPair,
@@ -59,7 +60,8 @@ def test_grip_and_ik_services_turn_hand_plans_into_safe_commands(cell):
         node.subscribe(RobotCommand)
         publish_state = node.publisher(RobotState)
         publish_plan = node.publisher(HandsPlan)
-        time.sleep(6.0)  # both services import their solvers and connect
+        wait_for_services(node.session, cell.cell, ["grip", "ik"])  # solvers built
+        time.sleep(0.5)  # the token is declared just before the service subscribes
         for i in range(40):
             publish_state.put(_state(q, ik))
             time.sleep(0.02)
@@ -93,7 +95,8 @@ def test_ik_service_survives_garbage_and_reports_it(cell):
     ik_service = cell.service("ik")
     config = BusConfig(cell=cell.cell, connect=(cell.endpoint,))
     with Node("probe", config) as node:
-        time.sleep(5.0)
+        wait_for_services(node.session, cell.cell, ["ik"])
+        time.sleep(0.5)  # the token is declared just before the service subscribes
         for payload in (b"\x00garbage", b"\x81\xa1v\x02", b""):
             node.session.put(f"handover/{cell.cell}/plan/grip", payload)
         time.sleep(1.5)
