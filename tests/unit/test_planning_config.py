@@ -1,0 +1,29 @@
+"""The planner services' limits come from ``planning.*`` and the announced object."""
+
+import pytest
+
+from services.planning import PlanningConfig, _contact_x_m
+from shared.config import load_config, section
+from shared.errors import ConfigError
+
+
+def test_defaults_come_from_the_shipped_config():
+    config = section(load_config(), "planning", PlanningConfig)
+    limits = config.limits()
+    assert (limits.max_lead_m, limits.max_accel_mps2, limits.approach_time_s) == (0.01, 4.0, 0.1)
+
+
+def test_limits_can_be_switched_off_and_bad_values_are_config_errors():
+    off = section(load_config(overrides=["planning.max_accel_mps2=null", "planning.approach_time_s=null"]),
+                  "planning", PlanningConfig)
+    assert off.limits().max_accel_mps2 is None and off.limits().approach_time_s is None
+    for override in ("planning.approach_time_s=0", "planning.plan_lead_m=-0.01", "planning.hand_contact_offset_m=1"):
+        with pytest.raises(ConfigError, match="planning"):
+            section(load_config(overrides=[override]), "planning", PlanningConfig)
+
+
+def test_contact_point_is_half_the_announced_depth_plus_the_hand_offset():
+    config = PlanningConfig(hand_contact_offset_m=0.045)
+    assert _contact_x_m({"object": "book", "depth_m": 0.2}, config) == pytest.approx(0.145)
+    assert _contact_x_m({"object": "book"}, config) is None  # no depth announced: no approach limit
+    assert _contact_x_m(None, config) is None
