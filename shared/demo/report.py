@@ -1,4 +1,4 @@
-"""The demo's PNG report: hands, grip width and phase belief over the whole run."""
+"""The demo's PNG report: hands, their speed, grip width and phase belief over the whole run."""
 
 from __future__ import annotations
 
@@ -10,8 +10,24 @@ from shared.contract import PHASES, Event, HandsPlan, ReceiverHands, RobotState
 from shared.demo.monitor import Trace
 
 
+def _speeds_mps(samples: list, position, breaks_s: list[float]) -> tuple[np.ndarray, np.ndarray]:
+    """Speed between successive samples by their own stamps: (sample index, m/s). Pairs
+    that straddle a handover start are left out: there the cell resets, nothing moves."""
+    if len(samples) < 2:
+        return np.arange(0), np.zeros(0)
+    stamps = np.array([s.message.stamp for s in samples])
+    received = np.array([s.received_s for s in samples])
+    positions = np.array([position(s.message) for s in samples], dtype=float)
+    dt_s = np.diff(stamps)
+    keep = dt_s > 0
+    for break_s in breaks_s:
+        keep &= ~((received[:-1] <= break_s) & (received[1:] > break_s))
+    speed = np.linalg.norm(np.diff(positions, axis=0), axis=1)[keep] / dt_s[keep]
+    return np.flatnonzero(keep) + 1, speed
+
+
 def write_report(trace: Trace, path: Path, *, title: str) -> Path | None:
-    """Four stacked panels sharing the time axis; None when nothing was recorded."""
+    """Five stacked panels sharing the time axis; None when nothing was recorded."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -21,7 +37,7 @@ def write_report(trace: Trace, path: Path, *, title: str) -> Path | None:
     if not states:
         return None
     t0 = states[0].received_s
-    figure, axes = plt.subplots(4, 1, figsize=(11, 11), sharex=True)
+    figure, axes = plt.subplots(5, 1, figsize=(11, 13), sharex=True)
     state_t = np.array([s.received_s - t0 for s in states])
     receiver_t = np.array([s.received_s - t0 for s in receivers])
     for axis_index, (axis, label) in enumerate(zip(axes[:2], ("x [m] (toward the receiver)", "z [m] (height)"))):
@@ -34,16 +50,26 @@ def write_report(trace: Trace, path: Path, *, title: str) -> Path | None:
                           color="tab:orange", label=f"receiver {side}")
         axis.set_ylabel(label)
     axes[0].legend(loc="upper right", ncol=4, fontsize=8)
+    starts_s = [e.received_s for e in trace.of(Event) if e.message.kind == "handover_start"]
+    for samples, sample_t, hands, colour, who in (
+        (states, state_t, lambda m, side: getattr(m.hands, side), "tab:blue", "robot"),
+        (receivers, receiver_t, lambda m, side: getattr(m, side), "tab:orange", "receiver"),
+    ):
+        for side, style in (("left", "-"), ("right", "--")):
+            index, speed = _speeds_mps(samples, lambda m, side=side: hands(m, side), starts_s)
+            axes[2].plot(sample_t[index], speed, style, color=colour, label=f"{who} {side}")
+    axes[2].set_ylabel("hand speed [m/s]")
+    axes[2].legend(loc="upper right", ncol=4, fontsize=8)
     widths = [np.linalg.norm(np.subtract(s.message.hands.left, s.message.hands.right)) for s in states]
-    axes[2].plot(state_t, widths, color="tab:green")
-    axes[2].set_ylabel("grip width [m]\n(robot TCP distance)")
+    axes[3].plot(state_t, widths, color="tab:green")
+    axes[3].set_ylabel("grip width [m]\n(robot TCP distance)")
     if plans:
         plan_t = [s.received_s - t0 for s in plans]
         for index, phase in enumerate(PHASES):
-            axes[3].plot(plan_t, [s.message.phase[index] for s in plans], label=phase)
-        axes[3].legend(loc="upper right", ncol=3, fontsize=8)
-    axes[3].set_ylabel("phase probability")
-    axes[3].set_xlabel("time [s]")
+            axes[4].plot(plan_t, [s.message.phase[index] for s in plans], label=phase)
+        axes[4].legend(loc="upper right", ncol=3, fontsize=8)
+    axes[4].set_ylabel("phase probability")
+    axes[4].set_xlabel("time [s]")
     for seen in trace.of(Event):
         detail = seen.message.detail or {}
         colour = "grey" if seen.message.kind == "handover_start" else (

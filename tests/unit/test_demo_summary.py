@@ -1,5 +1,6 @@
 """The demo's summary is computed from what was seen, in the units it claims."""
 
+import numpy as np
 import pytest
 
 from shared.contract import Event, GripPlan
@@ -41,3 +42,17 @@ def test_summary_of_a_run_that_saw_nothing_has_nulls_not_zeros():
     assert summary["handovers"] == 0
     assert summary["grip_width_err_mm"] == {"max": None, "mean": None}
     assert summary["latency_ms"] == {"p50": None, "p99": None}
+
+
+def test_report_speeds_use_message_stamps_and_skip_handover_resets():
+    from shared.contract import ReceiverHands
+    from shared.demo.report import _speeds_mps
+
+    def frame(stamp_s: float, x_m: float, received_s: float) -> Seen:
+        return Seen(received_s, ReceiverHands(left=[x_m, 0, 1], right=[x_m, 0.3, 1], stamp=stamp_s, origin=stamp_s))
+
+    # arrival times jitter; speed is by the stamps. A reset (x jumps 1 m) follows a handover start at 10.25.
+    samples = [frame(0.0, 0.00, 10.00), frame(0.1, 0.01, 10.13), frame(0.2, 0.02, 10.21), frame(0.3, 1.02, 10.30)]
+    index, speed = _speeds_mps(samples, lambda m: m.left, breaks_s=[10.25])
+    assert list(index) == [1, 2]
+    np.testing.assert_allclose(speed, [0.1, 0.1])
