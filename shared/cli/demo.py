@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import signal
 import sys
 import time
 from pathlib import Path
@@ -50,6 +51,9 @@ def demo_command(args: argparse.Namespace) -> int:
 
     if args.handovers < 1:
         raise CellError(f"--handovers must be >= 1, got {args.handovers}")
+    # SIGTERM would end the process without unwinding, leaving every service running:
+    # turn it into the interrupt the cleanup below already handles.
+    signal.signal(signal.SIGTERM, _interrupt)
     out = args.out or REPO_ROOT / "runs" / time.strftime("demo-%Y%m%d-%H%M%S")
     tree = load_config(args.config, overrides=args.overrides)  # a bad --set fails here, before any spawn
     timeout_s = section(tree, "episode", EpisodeConfig).timeout_s
@@ -105,6 +109,10 @@ def demo_command(args: argparse.Namespace) -> int:
     else:
         _print_table(summary)
     return 0
+
+
+def _interrupt(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
 
 
 def _progress(total: int):

@@ -50,6 +50,36 @@ def test_demo_records_an_mcap_that_info_can_read(tmp_path):
         assert channels[f"handover/demo/{key}"]["invalid"] == 0, key
 
 
+def _command_lines() -> list[str]:
+    import subprocess
+
+    return subprocess.run(["ps", "-ww", "-eo", "args"], capture_output=True, text=True, check=True).stdout.splitlines()
+
+
+def test_sigterm_to_the_demo_stops_every_service_it_started(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from tests.conftest import REPO
+
+    recording = tmp_path / "stopped.mcap"
+    demo = subprocess.Popen([sys.executable, "-m", "shared.cli", "demo", "--handovers", "50", "--record",
+                             str(recording), "--out", str(tmp_path), "--json"],
+                            cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while not (tmp_path / "logs" / "sim.log").exists():  # the last service to start
+        assert demo.poll() is None and time.monotonic() < deadline, demo.stderr.read()[-2000:]
+        time.sleep(0.5)
+    recorder = next(line for line in _command_lines() if "services.recorder" in line and str(recording) in line)
+    endpoint = recorder.split("--connect ")[1].split()[0]  # every service of this cell connects to it
+    demo.send_signal(signal.SIGTERM)
+    demo.communicate(timeout=60)
+    assert demo.returncode == 130
+    assert [line for line in _command_lines() if endpoint in line] == []
+
+
 def _egl_problem() -> str | None:
     """Why offscreen EGL rendering cannot work here, or None when it can."""
     import os
