@@ -65,11 +65,13 @@ baseline:                # the paper's comparison controller
   speed_limit_mps: 0.5
   standoff_m: 0.15
 
-planning:                # bounds both planners put on the planned hands (shared/learning/planner.py)
+planning:                # bounds both planners put on the planned hands (shared/learning/planner.py);
+                         # they also brake before grip's workspace boxes at max_accel_mps2
   plan_lead_m: 0.01      # planned hands stay this close to the measured ones
   max_accel_mps2: 4.0    # largest change of a hand's planned velocity per second (null: none)
   approach_time_s: 0.1   # the object closes on the receiver's hands no faster than gap / this (null: none)
   hand_contact_offset_m: 0.045   # receiver hand's tracked point to its touching surface (sim palm)
+  object_clearance_m: 0.08       # a held object's back face stays this far in front of the arms (x = 0)
 
 sim:                     # the MuJoCo cell (see docs/sim.md for every gain)
   timestep_s: 0.002      # physics at 500 Hz

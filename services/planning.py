@@ -17,6 +17,7 @@ from shared.config import section
 from shared.contract import Event, HandsPlan, ReceiverHands, RobotState
 from shared.episode import EpisodeGate
 from shared.errors import ConfigError
+from shared.grip import GripConfig
 from shared.learning import PlanLimits, Planner, PlannerInput
 from shared.runtime import service_node
 
@@ -28,24 +29,41 @@ class PlanningConfig:
     ``hand_contact_offset_m``: from a receiver hand's tracked point to the surface it
     touches the object with, along x (the simulated palm proxy's half-length); with the
     object's depth from ``event/handover_start`` it tells the approach limit where
-    contact happens.
+    contact happens. ``object_clearance_m``: how far in front of the arms' base plane
+    (x = 0) a held object's back face stays, so the hands' workspace starts at half the
+    announced depth plus this (a 0.3 m deep stool pulled back to hands at x 0.20 m
+    touches the upper arms and strains the grip 3 mm).
     """
 
     plan_lead_m: float = 0.01
     max_accel_mps2: float | None = 4.0
     approach_time_s: float | None = 0.1
     hand_contact_offset_m: float = 0.045
+    object_clearance_m: float = 0.08
 
     def __post_init__(self) -> None:
-        if not 0.0 <= self.hand_contact_offset_m <= 0.3:
-            raise ConfigError(f"planning.hand_contact_offset_m={self.hand_contact_offset_m} must be within [0, 0.3] m")
+        for name in ("hand_contact_offset_m", "object_clearance_m"):
+            if not 0.0 <= getattr(self, name) <= 0.3:
+                raise ConfigError(f"planning.{name}={getattr(self, name)} must be within [0, 0.3] m")
         try:
             self.limits()
         except ValueError as exc:
             raise ConfigError(f"planning: {exc}") from exc
 
-    def limits(self) -> PlanLimits:
-        return PlanLimits(self.plan_lead_m, self.max_accel_mps2, self.approach_time_s)
+    def limits(self, workspace_m: tuple | None = None) -> PlanLimits:
+        return PlanLimits(self.plan_lead_m, self.max_accel_mps2, self.approach_time_s, workspace_m)
+
+
+def plan_limits(tree: dict[str, Any]) -> PlanLimits:
+    """The planners' limits: ``planning.*`` and, to brake before them, the grip stage's
+    workspace boxes with its minimum height as their floor."""
+    grip = section(tree, "grip", GripConfig)
+
+    def box(lower: tuple[float, float, float], upper: tuple[float, float, float]) -> tuple:
+        return (lower[0], lower[1], max(lower[2], grip.z_min_m)), tuple(upper)
+
+    workspace = (box(grip.left_lower_m, grip.left_upper_m), box(grip.right_lower_m, grip.right_upper_m))
+    return section(tree, "planning", PlanningConfig).limits(workspace)
 
 
 def _contact_x_m(detail: dict[str, Any] | None, config: PlanningConfig) -> float | None:
@@ -54,9 +72,16 @@ def _contact_x_m(detail: dict[str, Any] | None, config: PlanningConfig) -> float
     return None if depth_m is None else 0.5 * float(depth_m) + config.hand_contact_offset_m
 
 
+def _limits_for(base: PlanLimits, detail: dict[str, Any] | None, config: PlanningConfig) -> PlanLimits:
+    """``base`` with the workspace kept far enough forward for the announced object's depth."""
+    depth_m = (detail or {}).get("depth_m")
+    return base if depth_m is None else base.with_min_x(0.5 * float(depth_m) + config.object_clearance_m)
+
+
 def run_planner(service: str, planner: Planner, tree: dict[str, Any]) -> int:
     """Adapt ``planner`` to the bus until stopped."""
     config = section(tree, "planning", PlanningConfig)
+    base_limits = planner.limits
     state: RobotState | None = None
     contact_x_m: float | None = None
     gate = EpisodeGate()
@@ -69,6 +94,7 @@ def run_planner(service: str, planner: Planner, tree: dict[str, Any]) -> int:
             match message:
                 case Event(detail=detail):
                     planner.reset()
+                    planner.limits = _limits_for(base_limits, detail, config)
                     state, contact_x_m = None, _contact_x_m(detail, config)
                 case RobotState() as measured:
                     state = measured

@@ -22,13 +22,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
-    from services.planning import PlanningConfig, run_planner
+    from services.planning import plan_limits, run_planner
     from shared.config import section
     from shared.learning import BaselinePlanner
     from shared.runtime import ControlConfig
 
     config = section(tree, "baseline", BaselineServiceConfig)
     rate_hz = section(tree, "control", ControlConfig).rate_hz
-    limits = section(tree, "planning", PlanningConfig).limits()
-    planner = BaselinePlanner(rate_hz, config.speed_limit_mps, config.standoff_m, limits=limits)
+    planner = BaselinePlanner(rate_hz, config.speed_limit_mps, config.standoff_m, limits=plan_limits(tree))
     return run_planner("baseline", planner, tree)

@@ -23,7 +23,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
-    from services.planning import PlanningConfig, run_planner
+    from services.planning import plan_limits, run_planner
     from shared.config import REPO_ROOT, section
     from shared.learning import HsmmPlanner, load_model
     from shared.runtime import ControlConfig
@@ -32,6 +32,5 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
     path = args.model or Path(config.model)
     model = load_model(path if path.is_absolute() else REPO_ROOT / path)
     rate_hz = section(tree, "control", ControlConfig).rate_hz
-    limits = section(tree, "planning", PlanningConfig).limits()
-    planner = HsmmPlanner(model, rate_hz, config.max_speed_mps, limits=limits)
+    planner = HsmmPlanner(model, rate_hz, config.max_speed_mps, limits=plan_limits(tree))
     return run_planner("hsmm", planner, tree)

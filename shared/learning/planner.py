@@ -28,6 +28,7 @@ into a palm that has already stopped (which strains the grip).
 
 from __future__ import annotations
 
+import dataclasses
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
@@ -39,6 +40,8 @@ from shared.learning.features import OnlineFeatures
 from shared.learning.forward import OnlineForward
 from shared.learning.gmr import GmrRegressor
 from shared.learning.model import TrainedModel
+
+Vec3 = tuple[float, float, float]
 
 STALL_FRACTION = 0.1
 """The baseline's hands count as met when they close in on the receiver's hands slower
@@ -103,11 +106,24 @@ class PlanLimits:
     max_accel_mps2: largest change of a hand's planned velocity per second; None: no limit.
     approach_time_s: with ``PlannerInput.contact_x_m``, the object's speed toward the
         receiver's nearer hand is at most the remaining gap / this; None: no limit.
+    workspace_m: per hand (left, right) the (lower, upper) corners of the box the grip
+        stage keeps it in. With ``max_accel_mps2`` the hands brake before its walls
+        (speed toward a wall at most what stops in the room left) instead of being stopped there in one
+        cycle, which jerks a held object. None: no braking.
     """
 
     max_lead_m: float = 0.01
     max_accel_mps2: float | None = None
     approach_time_s: float | None = None
+    workspace_m: tuple[tuple[Vec3, Vec3], tuple[Vec3, Vec3]] | None = None
+
+    def with_min_x(self, x_min_m: float) -> PlanLimits:
+        """These limits with both workspace boxes starting no nearer the robot than ``x_min_m``
+        (e.g. so that a deep held object's back stays clear of the arms); unchanged without boxes."""
+        if self.workspace_m is None:
+            return self
+        boxes = tuple(((max(lower[0], x_min_m), lower[1], lower[2]), upper) for lower, upper in self.workspace_m)
+        return dataclasses.replace(self, workspace_m=boxes)
 
     def __post_init__(self) -> None:
         if not self.max_lead_m > 0:
@@ -122,6 +138,8 @@ class Planner(ABC):
     """The step interface both controllers implement."""
 
     rate_hz: float
+    limits: PlanLimits
+    """Bounds on the plan; a service may replace them between handovers (e.g. per object)."""
 
     @abstractmethod
     def reset(self) -> None:
@@ -191,6 +209,7 @@ class _PlannerBase(Planner):
             if obs.robot_holds and obs.contact_x_m is not None:
                 v_left, v_right = self._approach_limited(v_left, v_right, rl, rr, obj, obs.contact_x_m)
         v_left, v_right = self._accel_limited("left", v_left), self._accel_limited("right", v_right)
+        v_left, v_right = self._braked_before_walls(left, right, v_left, v_right)
         dt_s = 1.0 / self.rate_hz
         next_left, next_right = left + v_left * dt_s, right + v_right * dt_s
         self._plan = {"left": next_left, "right": next_right}
@@ -210,6 +229,30 @@ class _PlannerBase(Planner):
         if toward_mps <= allowed_mps:
             return v_left, v_right
         scale = allowed_mps / toward_mps
+        return v_left * scale, v_right * scale
+
+    def _braked_before_walls(self, left: NDArray[np.float64], right: NDArray[np.float64],
+                             v_left: NDArray[np.float64], v_right: NDArray[np.float64],
+                             ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Both hands scaled alike so neither heads for a workspace wall faster than it can
+        stop before it at ``max_accel_mps2``."""
+        workspace, accel = self.limits.workspace_m, self.limits.max_accel_mps2
+        if workspace is None or accel is None:
+            return v_left, v_right
+        scale = 1.0
+        for position, velocity, (lower, upper) in zip((left, right), (v_left, v_right), workspace):
+            room_m = np.where(velocity > 0, np.asarray(upper) - position, position - np.asarray(lower))
+            room_m = np.maximum(room_m, 0.0)
+            # stopping in room_m with steps of dt: v^2 / 2a + v dt / 2 <= room, and one step never crosses
+            half_step = 0.5 * accel / self.rate_hz
+            allowed_mps = np.minimum(np.sqrt(2.0 * accel * room_m + half_step**2) - half_step, room_m * self.rate_hz)
+            speed_mps = np.abs(velocity)
+            moving = speed_mps > allowed_mps
+            if np.any(moving):
+                scale = min(scale, float(np.min(allowed_mps[moving] / speed_mps[moving])))
+        if scale < 1.0:
+            for side, velocity in (("left", v_left), ("right", v_right)):
+                self._last_velocity[side] = velocity * scale
         return v_left * scale, v_right * scale
 
     def _accel_limited(self, side: str, velocity: NDArray[np.float64]) -> NDArray[np.float64]:

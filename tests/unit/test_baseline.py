@@ -111,3 +111,22 @@ def test_approach_limit_slows_the_object_into_the_receivers_hands() -> None:
     assert all(later < earlier for earlier, later in zip(gaps, gaps[1:]))  # always closing in
     assert 0.0 < gaps[-1] < 0.01  # and never through the hands
     np.testing.assert_allclose(outputs[5].velocity_left, outputs[5].velocity_right)  # both alike: grip kept
+
+
+def test_hands_brake_before_a_workspace_wall_instead_of_hitting_it() -> None:
+    receiver = {"receiver_left": [2.0, -0.2, 1.0], "receiver_right": [2.0, 0.2, 1.0]}
+    box = ((0.0, -1.0, 0.5), (0.5, 1.0, 1.5))  # x stops at 0.5 m, far short of the receiver
+    limits = PlanLimits(max_accel_mps2=2.0, workspace_m=(box, box))
+    outputs = _drive(BaselinePlanner(rate_hz=10.0, speed_limit_mps=1.0, standoff_m=0.0, limits=limits), 40, **receiver)
+    x = np.array([out.left[0] for out in outputs])
+    speeds = np.array([np.linalg.norm(out.velocity_left) for out in outputs])
+    assert np.all(x <= 0.5 + 1e-9) and x[-1] > 0.49  # up to the wall, never through it
+    peak = int(np.argmax(speeds))
+    assert speeds[peak] > 0.5  # it did get going
+    # it slowed down before the wall: its last moving step is slower than one step of the
+    # acceleration limit, and braking was about that limit (the discrete braking curve is
+    # exact only from a state on it, hence 10 %)
+    moving = speeds[speeds > 1e-9]
+    assert moving[-1] <= 2.0 * 0.1
+    assert np.all(np.diff(speeds[peak:]) >= -1.1 * 2.0 * 0.1)
+    np.testing.assert_allclose([o.velocity_left for o in outputs], [o.velocity_right for o in outputs])

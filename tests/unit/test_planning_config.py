@@ -2,7 +2,7 @@
 
 import pytest
 
-from services.planning import PlanningConfig, _contact_x_m
+from services.planning import PlanningConfig, _contact_x_m, _limits_for, plan_limits
 from shared.config import load_config, section
 from shared.errors import ConfigError
 
@@ -27,3 +27,17 @@ def test_contact_point_is_half_the_announced_depth_plus_the_hand_offset():
     assert _contact_x_m({"object": "book", "depth_m": 0.2}, config) == pytest.approx(0.145)
     assert _contact_x_m({"object": "book"}, config) is None  # no depth announced: no approach limit
     assert _contact_x_m(None, config) is None
+
+
+def test_workspace_comes_from_grip_and_keeps_a_deep_object_clear_of_the_arms():
+    tree = load_config()
+    limits = plan_limits(tree)
+    (left_lower, _), (right_lower, _) = limits.workspace_m
+    assert left_lower[0] == right_lower[0] == pytest.approx(0.15)  # grip.*_lower_m
+    assert left_lower[2] == pytest.approx(0.5)  # grip.z_min_m is the floor
+    config = PlanningConfig(object_clearance_m=0.08)
+    stool = _limits_for(limits, {"object": "stool", "depth_m": 0.3}, config)
+    assert [box[0][0] for box in stool.workspace_m] == pytest.approx([0.23, 0.23])
+    book = _limits_for(limits, {"object": "book", "depth_m": 0.17}, config)
+    assert [box[0][0] for box in book.workspace_m] == pytest.approx([0.165, 0.165])
+    assert _limits_for(limits, {"object": "book"}, config) is limits
