@@ -91,12 +91,14 @@ def demo_command(args: argparse.Namespace) -> int:
             time.sleep(0.5)
         progress.update(args.handovers - progress.n)
     finally:
-        progress.close()
+        # the cell first: nothing after it (a closed terminal under the progress bar,
+        # a second signal) may leave its services running
         exit_codes = cell.stop(timeout_s=30.0)
         if monitor is not None:
             monitor.close()
         if session is not None:
             session.close()
+        progress.close()
     summary = summarize(monitor.trace, requested=args.handovers, controller=args.controller,
                         recording=str(args.record) if args.record else None)
     report = write_report(monitor.trace, out / "report.png",
@@ -112,6 +114,7 @@ def demo_command(args: argparse.Namespace) -> int:
 
 
 def _interrupt(signum: int, frame: object) -> None:
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)  # a second one must not cut the cleanup short
     raise KeyboardInterrupt
 
 

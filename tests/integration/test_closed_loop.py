@@ -68,14 +68,18 @@ def test_sigterm_to_the_demo_stops_every_service_it_started(tmp_path):
     demo = subprocess.Popen([sys.executable, "-m", "shared.cli", "demo", "--handovers", "50", "--record",
                              str(recording), "--out", str(tmp_path), "--json"],
                             cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 120
-    while not (tmp_path / "logs" / "sim.log").exists():  # the last service to start
-        assert demo.poll() is None and time.monotonic() < deadline, demo.stderr.read()[-2000:]
-        time.sleep(0.5)
-    recorder = next(line for line in _command_lines() if "services.recorder" in line and str(recording) in line)
-    endpoint = recorder.split("--connect ")[1].split()[0]  # every service of this cell connects to it
-    demo.send_signal(signal.SIGTERM)
-    demo.communicate(timeout=60)
+    try:
+        deadline = time.monotonic() + 120
+        while not (tmp_path / "logs" / "sim.log").exists():  # the last service to start
+            assert demo.poll() is None and time.monotonic() < deadline, demo.stderr.read()[-2000:]
+            time.sleep(0.5)
+        recorder = next(line for line in _command_lines() if "services.recorder" in line and str(recording) in line)
+        endpoint = recorder.split("--connect ")[1].split()[0]  # every service of this cell connects to it
+        demo.send_signal(signal.SIGTERM)
+        demo.communicate(timeout=60)
+    finally:
+        if demo.poll() is None:
+            demo.kill()
     assert demo.returncode == 130
     assert [line for line in _command_lines() if endpoint in line] == []
 
