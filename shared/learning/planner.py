@@ -23,7 +23,8 @@ acceleration limit (a controller that jumps to full speed makes servos overshoot
 while the robot holds the object and the input says where contact happens, an approach
 limit: the object closes on the receiver's nearer hand no faster than the remaining gap
 over ``approach_time_s``, so the robot slows into the hand instead of pushing the object
-into a palm that has already stopped (which strains the grip).
+into a palm that has already stopped (which strains the grip). Given the grip stage's
+workspace boxes, the hands also brake before their walls rather than being stopped at one.
 """
 
 from __future__ import annotations
@@ -107,9 +108,9 @@ class PlanLimits:
     approach_time_s: with ``PlannerInput.contact_x_m``, the object's speed toward the
         receiver's nearer hand is at most the remaining gap / this; None: no limit.
     workspace_m: per hand (left, right) the (lower, upper) corners of the box the grip
-        stage keeps it in. With ``max_accel_mps2`` the hands brake before its walls
-        (speed toward a wall at most what stops in the room left) instead of being stopped there in one
-        cycle, which jerks a held object. None: no braking.
+        stage keeps it in. With ``max_accel_mps2`` the hands brake before its walls (speed
+        toward a wall at most what can stop in the room left) instead of being stopped at
+        one within a cycle, which jerks a held object. None: no braking.
     """
 
     max_lead_m: float = 0.01
