@@ -66,16 +66,15 @@ def plan_limits(tree: dict[str, Any]) -> PlanLimits:
     return section(tree, "planning", PlanningConfig).limits(workspace)
 
 
-def _contact_x_m(detail: dict[str, Any] | None, config: PlanningConfig) -> float | None:
-    """Where the receiver's hands touch the announced object (None when its depth is not given)."""
+def _for_object(base: PlanLimits, detail: dict[str, Any] | None,
+                config: PlanningConfig) -> tuple[PlanLimits, float | None]:
+    """From the announced object's depth: ``base`` with the workspace kept far enough forward
+    for it, and where the receiver's hands touch it (``base`` and None without a depth)."""
     depth_m = (detail or {}).get("depth_m")
-    return None if depth_m is None else 0.5 * float(depth_m) + config.hand_contact_offset_m
-
-
-def _limits_for(base: PlanLimits, detail: dict[str, Any] | None, config: PlanningConfig) -> PlanLimits:
-    """``base`` with the workspace kept far enough forward for the announced object's depth."""
-    depth_m = (detail or {}).get("depth_m")
-    return base if depth_m is None else base.with_min_x(0.5 * float(depth_m) + config.object_clearance_m)
+    if depth_m is None:
+        return base, None
+    half_depth_m = 0.5 * float(depth_m)
+    return base.with_min_x(half_depth_m + config.object_clearance_m), half_depth_m + config.hand_contact_offset_m
 
 
 def run_planner(service: str, planner: Planner, tree: dict[str, Any]) -> int:
@@ -94,8 +93,8 @@ def run_planner(service: str, planner: Planner, tree: dict[str, Any]) -> int:
             match message:
                 case Event(detail=detail):
                     planner.reset()
-                    planner.limits = _limits_for(base_limits, detail, config)
-                    state, contact_x_m = None, _contact_x_m(detail, config)
+                    planner.limits, contact_x_m = _for_object(base_limits, detail, config)
+                    state = None
                 case RobotState() as measured:
                     state = measured
                 case ReceiverHands() as frame if state is not None:

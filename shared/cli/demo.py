@@ -34,7 +34,7 @@ def add_command(subparsers: argparse._SubParsersAction) -> None:
     demo.add_argument("--out", type=Path, default=None, help="run folder (default: runs/demo-<time>)")
     demo.add_argument("--config", type=Path, default=None, help="configuration file for every service")
     demo.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                      help="override one entry for every service, e.g. --set control.plan_lead_m=0.02")
+                      help="override one entry for every service, e.g. --set sim.velocity_feedforward=true")
     demo.add_argument("--json", action="store_true", help="print only the JSON summary on stdout")
     demo.set_defaults(handler=demo_command)
 
@@ -55,7 +55,8 @@ def demo_command(args: argparse.Namespace) -> int:
     # turn it into the interrupt the cleanup below already handles.
     signal.signal(signal.SIGTERM, _interrupt)
     out = args.out or REPO_ROOT / "runs" / time.strftime("demo-%Y%m%d-%H%M%S")
-    tree = load_config(args.config, overrides=args.overrides)  # a bad --set fails here, before any spawn
+    # a malformed --set fails here; an unknown key in the first service that reads it (its log tail is shown)
+    tree = load_config(args.config, overrides=args.overrides)
     timeout_s = section(tree, "episode", EpisodeConfig).timeout_s
     service_args = (["--config", str(args.config)] if args.config else []) + [
         arg for override in args.overrides for arg in ("--set", override)]

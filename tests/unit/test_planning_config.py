@@ -2,7 +2,7 @@
 
 import pytest
 
-from services.planning import PlanningConfig, _contact_x_m, _limits_for, plan_limits
+from services.planning import PlanningConfig, _for_object, plan_limits
 from shared.config import load_config, section
 from shared.errors import ConfigError
 
@@ -24,9 +24,10 @@ def test_limits_can_be_switched_off_and_bad_values_are_config_errors():
 
 def test_contact_point_is_half_the_announced_depth_plus_the_hand_offset():
     config = PlanningConfig(hand_contact_offset_m=0.045)
-    assert _contact_x_m({"object": "book", "depth_m": 0.2}, config) == pytest.approx(0.145)
-    assert _contact_x_m({"object": "book"}, config) is None  # no depth announced: no approach limit
-    assert _contact_x_m(None, config) is None
+    base = plan_limits(load_config())
+    assert _for_object(base, {"object": "book", "depth_m": 0.2}, config)[1] == pytest.approx(0.145)
+    assert _for_object(base, {"object": "book"}, config) == (base, None)  # no depth: no approach limit
+    assert _for_object(base, None, config) == (base, None)
 
 
 def test_workspace_comes_from_grip_and_keeps_a_deep_object_clear_of_the_arms():
@@ -36,8 +37,8 @@ def test_workspace_comes_from_grip_and_keeps_a_deep_object_clear_of_the_arms():
     assert left_lower[0] == right_lower[0] == pytest.approx(0.15)  # grip.*_lower_m
     assert left_lower[2] == pytest.approx(0.5)  # grip.z_min_m is the floor
     config = PlanningConfig(object_clearance_m=0.08)
-    stool = _limits_for(limits, {"object": "stool", "depth_m": 0.3}, config)
+    stool, _ = _for_object(limits, {"object": "stool", "depth_m": 0.3}, config)
     assert [box[0][0] for box in stool.workspace_m] == pytest.approx([0.23, 0.23])
-    book = _limits_for(limits, {"object": "book", "depth_m": 0.17}, config)
+    book, _ = _for_object(limits, {"object": "book", "depth_m": 0.17}, config)
     assert [box[0][0] for box in book.workspace_m] == pytest.approx([0.165, 0.165])
-    assert _limits_for(limits, {"object": "book"}, config) is limits
+    assert _for_object(limits, {"object": "book"}, config)[0] is limits
