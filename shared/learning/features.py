@@ -109,6 +109,21 @@ def mid_transfer_distances(demo: Demonstration) -> NDArray[np.float64]:
     return distances(g, r, demo.object[i])
 
 
+def facing_receiver_hands(receiver_left: NDArray[np.float64], receiver_right: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(..., 6): the receiver hand facing each giver hand, giver left first. Face to face,
+    the giver's left hand meets the receiver's right hand and vice versa."""
+    return np.concatenate([receiver_right, receiver_left], axis=-1)
+
+
+def transfer_offset(demo: Demonstration) -> NDArray[np.float64]:
+    """(6,) facing receiver hands minus giver hands (left xyz, right xyz) at the middle
+    transfer frame: where the object holds the giver's hands relative to the receiver's."""
+    idx = np.flatnonzero(demo.phase == 1)
+    i = int(idx[len(idx) // 2])
+    giver = np.concatenate([demo.giver_left[i], demo.giver_right[i]])
+    return facing_receiver_hands(demo.receiver_left[i], demo.receiver_right[i]) - giver
+
+
 def _blocks(layout: FeatureLayout, receiver_pos: NDArray[np.float64], receiver_vel: NDArray[np.float64],
             giver_pos: NDArray[np.float64], obj: NDArray[np.float64], dist_ref_m: NDArray[np.float64]) -> NDArray[np.float64]:
     """Assemble input blocks; positions are (..., 6) = left xyz then right xyz."""

@@ -26,7 +26,7 @@ class FitOptions:
     covariances, and shrinkage made closed-loop held-out errors 3x smaller (docs/learning.md)."""
 
     n_states: int = 3
-    cov_reg: float = 0.5
+    cov_reg: float = 1.0
     transition_prior: float = 0.01
     init_prior: float = 0.01
     min_duration_std_s: float = 0.05

@@ -16,7 +16,8 @@ from shared.learning.features import OUTPUT_DIM, FeatureLayout, Normaliser
 from shared.learning.hsmm import HsmmParams
 
 MODEL_FORMAT = "handover-hsmm"
-MODEL_VERSION = 1
+MODEL_VERSION = 2
+"""2: adds ``transfer_offset_m`` (the transfer coupling); a version-1 model must be retrained."""
 STATE_NAMES = ("reach", "transfer", "retreat")
 _ARRAYS = ("init", "transition", "means", "covs", "duration_mean_s", "duration_std_s")
 
@@ -31,6 +32,10 @@ class TrainedModel:
     normaliser: Normaliser
     dist_ref_m: NDArray[np.float64]
     rate_hz: float
+    transfer_offset_m: NDArray[np.float64] = field(default_factory=lambda: np.zeros(6))
+    """(6,) mean over training of (receiver hand facing each giver hand - giver hand) at the
+    middle transfer frame: left then right giver hand. Where the giver's hands sit relative
+    to the receiver's while both hold the object; the planner's transfer coupling aims there."""
     card: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -40,6 +45,8 @@ class TrainedModel:
                              f"(expects {joint} = {self.layout.input_dim} inputs + {OUTPUT_DIM} outputs)")
         if np.shape(self.dist_ref_m) != (3,) or not self.rate_hz > 0:
             raise ModelError("dist_ref_m must have 3 values and rate_hz be positive")
+        if np.shape(self.transfer_offset_m) != (6,) or not np.all(np.isfinite(self.transfer_offset_m)):
+            raise ModelError("transfer_offset_m must have 6 finite values (left xyz, right xyz)")
 
     @property
     def input_dims(self) -> NDArray[np.int64]:
@@ -59,7 +66,7 @@ def save_model(model: TrainedModel, path: str | Path) -> Path:
     arrays = {name: getattr(model.hsmm, name) for name in _ARRAYS}
     with path.open("wb") as fh:
         np.savez(fh, **arrays, norm_mean=model.normaliser.mean, norm_std=model.normaliser.std,
-                 dist_ref_m=model.dist_ref_m, meta_json=np.array(json.dumps(meta)))
+                 dist_ref_m=model.dist_ref_m, transfer_offset_m=model.transfer_offset_m, meta_json=np.array(json.dumps(meta)))
     return path
 
 
@@ -83,12 +90,14 @@ def load_model(path: str | Path) -> TrainedModel:
         raise ModelError(f"{path}: corrupt metadata ({exc})") from exc
     if meta.get("format") != MODEL_FORMAT or meta.get("version") != MODEL_VERSION:
         raise ModelError(f"{path}: format {meta.get('format')!r} v{meta.get('version')!r} is not "
-                         f"{MODEL_FORMAT!r} v{MODEL_VERSION}")
+                         f"{MODEL_FORMAT!r} v{MODEL_VERSION}; retrain it with `handover train`")
+    if "transfer_offset_m" not in data:
+        raise ModelError(f"{path}: missing arrays ['transfer_offset_m']")
     try:
         layout_meta = meta["layout"]
         layout = FeatureLayout(tuple(layout_meta["inputs"]), float(layout_meta["velocity_window_s"]))
         hsmm = HsmmParams(*(data[k] for k in _ARRAYS))
         return TrainedModel(hsmm, layout, Normaliser(data["norm_mean"], data["norm_std"]), data["dist_ref_m"],
-                            float(meta["rate_hz"]), meta.get("card", {}))
+                            float(meta["rate_hz"]), data["transfer_offset_m"], meta.get("card", {}))
     except (KeyError, TypeError, ValueError) as exc:
         raise ModelError(f"{path}: incompatible model ({exc})") from exc

@@ -37,12 +37,15 @@ import numpy as np
 from numpy.typing import NDArray
 
 from shared.learning.baseline import StraightLineController
-from shared.learning.features import OnlineFeatures
+from shared.learning.features import OnlineFeatures, facing_receiver_hands
 from shared.learning.forward import OnlineForward
 from shared.learning.gmr import GmrRegressor
 from shared.learning.model import TrainedModel
 
 Vec3 = tuple[float, float, float]
+
+TRANSFER = 1
+"""Index of the transfer state in the phase probabilities (reach, transfer, retreat)."""
 
 STALL_FRACTION = 0.1
 """The baseline's hands count as met when they close in on the receiver's hands slower
@@ -206,7 +209,7 @@ class _PlannerBase(Planner):
             v_left, v_right, phase = zero, zero, self._last_phase.copy()
         else:
             obj = obs.object if obs.object is not None and np.all(np.isfinite(obs.object)) else 0.5 * (left + right)
-            v_left, v_right, phase = self._velocities(rl, rr, left, right, obj, obs.robot_holds)
+            v_left, v_right, phase = self._velocities(rl, rr, left, right, obj, obs.robot_holds, obs.contact_x_m)
             if obs.robot_holds and obs.contact_x_m is not None:
                 v_left, v_right = self._approach_limited(v_left, v_right, rl, rr, obj, obs.contact_x_m)
         v_left, v_right = self._accel_limited("left", v_left), self._accel_limited("right", v_right)
@@ -270,19 +273,38 @@ class _PlannerBase(Planner):
 
     @abstractmethod
     def _velocities(self, rl: NDArray[np.float64], rr: NDArray[np.float64], left: NDArray[np.float64],
-                    right: NDArray[np.float64], obj: NDArray[np.float64],
-                    robot_holds: bool) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+                    right: NDArray[np.float64], obj: NDArray[np.float64], robot_holds: bool,
+                    contact_x_m: float | None) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """(velocity_left, velocity_right, phase) for finite inputs."""
 
 
 class HsmmPlanner(_PlannerBase):
-    """Features -> online HSMM forward over the input marginal -> GMR velocities -> clamp."""
+    """Features -> online HSMM forward over the input marginal -> GMR velocities, plus the
+    transfer coupling -> clamp.
+
+    Transfer coupling: in the transfer state giver and receiver hold one rigid object, so
+    the giver's hands sit at a fixed offset from the receiver's (the model's
+    ``transfer_offset_m``, learnt at mid-transfer). GMR alone integrates its velocities
+    open loop and arrives wherever their sum leads: within 5 cm of the human giver's
+    transfer point in 38 % of held-out handovers. Adding ``p_transfer x (target - plan) /
+    transfer_coupling_s``, where ``target`` is the facing receiver hand minus that offset and
+    ``p_transfer`` the forward variable's transfer belief, closes that loop only where the
+    demonstrations are coupled, so the reach keeps the learnt velocity profile and the hands
+    arrive where the receiver's are (docs/learning.md has the numbers). With
+    ``PlannerInput.contact_x_m`` (the loop knows the object's depth) the offset's x is that
+    contact distance instead of the training objects' mean. Only while the robot holds the
+    object: after the release nothing couples the hands, and a coupled retreat would chase
+    the receiver (and, looking like transfer to the features, stay there). None: off.
+    """
 
     def __init__(self, model: TrainedModel, rate_hz: float | None = None, max_speed_mps: float = 1.2, *,
-                 limits: PlanLimits = PlanLimits()) -> None:
+                 limits: PlanLimits = PlanLimits(), transfer_coupling_s: float | None = 0.15) -> None:
+        if transfer_coupling_s is not None and not transfer_coupling_s > 0:
+            raise ValueError("transfer_coupling_s must be positive or None")
         self.model = model
         rate = model.rate_hz if rate_hz is None else rate_hz
         self.max_speed_mps = max_speed_mps
+        self.transfer_coupling_s = transfer_coupling_s
         self._features = OnlineFeatures(model.layout, rate, model.dist_ref_m)
         self._forward = OnlineForward(model.hsmm.marginal(model.input_dims), rate)
         self._gmr = GmrRegressor.from_joint(model.hsmm.means, model.hsmm.covs, model.input_dims, model.output_dims)
@@ -298,12 +320,22 @@ class HsmmPlanner(_PlannerBase):
         """Memory held between steps (bounded: independent of how long it has run)."""
         return self._features.state_bytes + self._forward.state_bytes
 
-    def _velocities(self, rl, rr, left, right, obj, robot_holds):  # type: ignore[no-untyped-def]
+    def _velocities(self, rl, rr, left, right, obj, robot_holds, contact_x_m):  # type: ignore[no-untyped-def]
         x = self._features.step(rl, rr, left, right, obj)
         z = self.model.normaliser.apply(x, self.model.input_dims)
         h = self._forward.step(self._forward.params.log_emission(z))
         v = self.model.normaliser.invert(self._gmr.predict(z, h), self.model.output_dims)
+        if self.transfer_coupling_s is not None and robot_holds:
+            v = v + h[TRANSFER] * self._coupling_gap(rl, rr, left, right, contact_x_m) / self.transfer_coupling_s
         return self._clamp(v[:3]), self._clamp(v[3:]), h
+
+    def _coupling_gap(self, rl: NDArray[np.float64], rr: NDArray[np.float64], left: NDArray[np.float64],
+                      right: NDArray[np.float64], contact_x_m: float | None) -> NDArray[np.float64]:
+        """(6,) from the plan to where the transfer offset puts the hands next to the receiver's."""
+        offset = self.model.transfer_offset_m.copy()
+        if contact_x_m is not None:
+            offset[[0, 3]] = contact_x_m
+        return facing_receiver_hands(rl, rr) - offset - np.concatenate([left, right])
 
     def _clamp(self, v: NDArray[np.float64]) -> NDArray[np.float64]:
         speed = float(np.linalg.norm(v))
@@ -329,7 +361,7 @@ class BaselinePlanner(_PlannerBase):
         self._home: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
         self._last_gaps_m: NDArray[np.float64] | None = None
 
-    def _velocities(self, rl, rr, left, right, obj, robot_holds):  # type: ignore[no-untyped-def]
+    def _velocities(self, rl, rr, left, right, obj, robot_holds, contact_x_m):  # type: ignore[no-untyped-def]
         if self._home is None:
             self._home = (left.copy(), right.copy())
         dt_s = 1.0 / self.rate_hz

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import time
 from collections.abc import Callable
@@ -14,7 +15,14 @@ import numpy as np
 from shared.data.dataset import LoadOptions, LoadSummary, load_dataset
 from shared.data.demonstration import Demonstration, resample
 from shared.errors import DatasetError
-from shared.learning.features import FeatureLayout, Normaliser, input_features, mid_transfer_distances, output_features
+from shared.learning.features import (
+    FeatureLayout,
+    Normaliser,
+    input_features,
+    mid_transfer_distances,
+    output_features,
+    transfer_offset,
+)
 from shared.learning.fitting import FitOptions, fit_em, fit_supervised
 from shared.learning.forward import forward
 from shared.learning.model import STATE_NAMES, TrainedModel, save_model
@@ -78,7 +86,8 @@ def fit_model(demos: list[Demonstration], config: TrainConfig) -> tuple[TrainedM
     em_history: list[float] = []
     if config.em_iterations:
         hsmm, em_history = fit_em(hsmm, sequences, config.rate_hz, config.em_iterations, config.fit)
-    model = TrainedModel(hsmm, config.layout, normaliser, dist_ref_m, config.rate_hz)
+    offset_m = np.mean([transfer_offset(d) for d in at_rate], axis=0)
+    model = TrainedModel(hsmm, config.layout, normaliser, dist_ref_m, config.rate_hz, offset_m)
     marginal = hsmm.marginal(model.input_dims)
     table_joint, table_in = hsmm.duration_table(config.rate_hz), marginal.duration_table(config.rate_hz)
     ll = sum(forward(hsmm, hsmm.log_emission(s), table_joint).log_likelihood for s in sequences)
@@ -107,7 +116,7 @@ def train(dataset_dir: str | Path, out_path: str | Path, config: TrainConfig | N
     model, diag = fit_model(used, cfg)
     elapsed = time.perf_counter() - started
     card = _card(model, cfg, dataset_dir, used, train_pairs, held_out, summary, diag, elapsed)
-    model = TrainedModel(model.hsmm, model.layout, model.normaliser, model.dist_ref_m, model.rate_hz, card)
+    model = dataclasses.replace(model, card=card)
     out_path = Path(out_path)
     save_model(model, out_path)
     card_path = out_path.with_suffix(".json")
@@ -134,6 +143,10 @@ def _card(model: TrainedModel, cfg: TrainConfig, dataset_dir: str | Path, used: 
                                       "giver_pos": "giver (robot) L/R hand position (m)"},
                      "dist_ref_m": model.dist_ref_m.round(4).tolist(),
                      "dist_ref": "mean over training demonstrations of the distances at the middle transfer frame",
+                     "transfer_offset_m": model.transfer_offset_m.round(4).tolist(),
+                     "transfer_offset": "mean over training demonstrations of the facing receiver hand minus the giver "
+                                        "hand at the middle transfer frame (left xyz, right xyz); the planner's "
+                                        "transfer coupling aims there",
                      "normalisation": "z-score per joint dimension (mean/std stored in the .npz)"},
         "hsmm": {"init": hsmm.init.round(4).tolist(), "transition": hsmm.transition.round(4).tolist(),
                  "duration_mean_s": hsmm.duration_mean_s.round(4).tolist(),

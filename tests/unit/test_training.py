@@ -11,6 +11,7 @@ import pytest
 from shared.data import load_dataset
 from shared.errors import ModelError
 from shared.learning import HsmmPlanner, PlannerInput, evaluate, evaluate_model, load_model, rollout, train
+from shared.learning.model import MODEL_VERSION
 
 DEMOS = Path(__file__).resolve().parents[2] / "data" / "demos"
 
@@ -38,11 +39,47 @@ def test_hsmm_beats_baseline_on_held_out_pairs(trained, tmp_path: Path) -> None:
     _, path = trained
     result = evaluate(DEMOS, path, out_dir=tmp_path, max_plots=1)
     assert result["pairs"] == ["P09_P10", "P11_P12"]
-    # Measured on the shipped set: HSMM ~0.09 m RMSE / 0.05 m DTW vs baseline ~0.30 / 0.20.
-    assert result["hsmm"]["rmse_m"] < result["baseline"]["rmse_m"] - 0.1
-    assert result["hsmm"]["dtw_m"] < result["baseline"]["dtw_m"] - 0.08
+    # Measured on the shipped set: HSMM 0.085 m RMSE / 0.036 m DTW vs baseline 0.186 / 0.108
+    # (the baseline goes home once the human giver has let go, as the service's does).
+    assert result["hsmm"]["rmse_m"] <= 0.5 * result["baseline"]["rmse_m"]
+    assert result["hsmm"]["dtw_m"] <= 0.5 * result["baseline"]["dtw_m"]
     assert result["phase_accuracy"] > 0.8
     assert Path(result["plots"][0]).stat().st_size > 10_000
+
+
+def test_hsmm_arrives_where_the_human_giver_hands_over(trained) -> None:  # type: ignore[no-untyped-def]
+    """Issue 9's offline targets on the shipped held-out pairs: the hand centre comes within
+    5 cm of the human giver's transfer point in >= 90 % of handovers, at that giver's height
+    (median error <= 5 cm), with RMSE at most half the baseline's; per pair as well."""
+    _, path = trained
+    result = evaluate(DEMOS, path)
+    hsmm = result["hsmm"]
+    assert hsmm["arrival_rate"] >= 0.9, hsmm
+    assert hsmm["transfer_height_error_m"] <= 0.05, hsmm
+    assert hsmm["rmse_m"] <= 0.5 * result["baseline"]["rmse_m"]
+    assert set(result["per_pair"]) == {"P09_P10", "P11_P12"}
+    for pair in result["per_pair"].values():
+        assert pair["hsmm"]["n_demonstrations"] == 4 and pair["hsmm"]["arrival_rate"] >= 0.75
+
+
+def test_transfer_coupling_is_what_makes_it_arrive(trained) -> None:  # type: ignore[no-untyped-def]
+    """Without the coupling the same model reaches open loop and misses most transfer points."""
+    _, path = trained
+    model = load_model(path)
+    demos, _ = load_dataset(DEMOS, pairs=("P09_P10", "P11_P12"))
+    from shared.data import resample
+    from shared.learning.evaluation import ARRIVAL_TOLERANCE_M, _transfer_point
+
+    def arrived(planner: HsmmPlanner) -> float:
+        hits = []
+        for demo in (resample(d, model.rate_hz) for d in demos):
+            pos = rollout(planner, demo).positions
+            centre = 0.5 * (pos[:, :3] + pos[:, 3:])
+            hits.append(np.linalg.norm(centre - _transfer_point(demo), axis=1).min() <= ARRIVAL_TOLERANCE_M)
+        return float(np.mean(hits))
+
+    assert arrived(HsmmPlanner(model)) >= 0.9
+    assert arrived(HsmmPlanner(model, transfer_coupling_s=None)) <= 0.5
 
 
 def test_planner_at_another_rate_and_with_missing_data(trained) -> None:  # type: ignore[no-untyped-def]
@@ -85,7 +122,7 @@ def test_load_model_errors(tmp_path: Path, trained) -> None:  # type: ignore[no-
     np.savez(tmp_path / "short.npz", **{k: v for k, v in arrays.items() if k != "covs"})
     with pytest.raises(ModelError, match="covs"):
         load_model(tmp_path / "short.npz")
-    meta["version"], meta["layout"]["inputs"] = 1, ["receiver_pos"]
+    meta["version"], meta["layout"]["inputs"] = MODEL_VERSION, ["receiver_pos"]
     np.savez(tmp_path / "layout.npz", **{**arrays, "meta_json": np.array(json.dumps(meta))})
     with pytest.raises(ModelError, match="does not match layout"):
         load_model(tmp_path / "layout.npz")
