@@ -17,7 +17,7 @@ router:
   zenoh_config: zenoh/router.json5
 
 control:
-  rate_hz: 50.0          # mocap frames, plans, IK commands and sim state per second
+  rate_hz: 120.0         # mocap frames, plans, IK commands and sim state per second (OptiTrack's rate)
 
 robot:                   # the bimanual mount; IK and simulator build the same model from it
   base_height_m: 1.45    # arms hang from a shoulder bar at this height
@@ -60,6 +60,7 @@ gripper:                 # when the robot lets go
 hsmm:                    # the learned controller
   model: models/hsmm/default.npz   # relative to the repository root
   max_speed_mps: 1.2
+  transfer_coupling_s: 0.15        # transfer state pulls the hands to the receiver's in this time (null: off)
 
 baseline:                # the paper's comparison controller
   speed_limit_mps: 0.5

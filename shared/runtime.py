@@ -72,7 +72,7 @@ class Ticker:
 class ControlConfig:
     """The control loop's rate, shared by mocap, planning, IK and the simulator."""
 
-    rate_hz: float = 50.0
+    rate_hz: float = 120.0
 
     def __post_init__(self) -> None:
         if not 1.0 <= self.rate_hz <= 1000.0:

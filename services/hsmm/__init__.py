@@ -16,6 +16,7 @@ class HsmmServiceConfig:
 
     model: str = "models/hsmm/default.npz"
     max_speed_mps: float = 1.2
+    transfer_coupling_s: float | None = 0.15
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -32,5 +33,6 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
     path = args.model or Path(config.model)
     model = load_model(path if path.is_absolute() else REPO_ROOT / path)
     rate_hz = section(tree, "control", ControlConfig).rate_hz
-    planner = HsmmPlanner(model, rate_hz, config.max_speed_mps, limits=plan_limits(tree))
+    planner = HsmmPlanner(model, rate_hz, config.max_speed_mps, limits=plan_limits(tree),
+                          transfer_coupling_s=config.transfer_coupling_s)
     return run_planner("hsmm", planner, tree)

@@ -126,6 +126,23 @@ class ReactiveReceiver(MocapSource):
         left, right = (hand.position for hand in self._hands)
         return MocapFrame(time_s=now_s, left=left, right=right, phase=self._phase)
 
+    def continue_reach(self, now_s: float, hands: NDArray[np.float64], velocities: NDArray[np.float64],
+                       scene: ObjectObservation) -> None:
+        """Take over a reach already under way: the hands are at ``hands`` (2, 3) [m] moving at
+        ``velocities`` (2, 3) [m/s] (e.g. a recorded person's, up to now); from here they finish
+        it toward the grasp points on ``scene``'s object without a jump in position or velocity."""
+        for hand, position, velocity in zip(self._hands, hands, velocities):
+            hand.position, hand.velocity, hand.acceleration = position.astype(float), velocity.astype(float), np.zeros(3)
+        self._last_s = now_s
+        self._enter(Phase.REACH, now_s)
+        self._via_done = True
+        self._last_positions = np.array(hands, dtype=float)
+        offsets = self.params.grasp.offsets_m(scene.half_width_m, scene.half_depth_m, rounded=scene.rounded)
+        grasp = np.stack([scene.position + offsets[0], scene.position + offsets[1]])
+        self._last_grasp = grasp
+        goal = self._reach_goal(grasp)
+        self._plan(now_s, goal, self._reach_duration(goal))
+
     # -- phase logic -------------------------------------------------------------------------
 
     def _reach_goal(self, targets: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -132,13 +132,19 @@ class ReceiverParams:
 
 @dataclass(frozen=True)
 class ReceiverRanges:
-    """Uniform ranges the factory draws varied receivers from (inclusive)."""
+    """Uniform ranges the factory draws varied receivers from (inclusive).
+
+    Speed and start follow the receivers of the demonstrations (``data/demos``, hand centre
+    from rest to the first transfer frame): they start reaching 0.33 s after the take begins
+    (median; 10-90 % 0-0.6 s) and cover 0.38 m at 0.38 m/s on average (0.27-0.62 m/s). A
+    reach is one smooth movement: the mid-reach pause (a two-step staircase) is drawn only
+    when a range for it is asked for."""
 
     height_m: tuple[float, float] = (1.55, 1.95)
     span_to_height: tuple[float, float] = (0.97, 1.05)
-    approach_speed_m_s: tuple[float, float] = (0.3, 0.8)
-    hesitation_s: tuple[float, float] = (0.0, 0.8)
-    mid_reach_pause_s: tuple[float, float] = (0.0, 0.3)
+    approach_speed_m_s: tuple[float, float] = (0.27, 0.62)
+    hesitation_s: tuple[float, float] = (0.0, 0.6)
+    mid_reach_pause_s: tuple[float, float] = (0.0, 0.0)
     standing_distance_m: tuple[float, float] = (0.85, 1.0)
     lateral_offset_m: tuple[float, float] = (-0.05, 0.05)
     handedness: tuple[float, float] = (-1.0, 1.0)

@@ -1,0 +1,82 @@
+"""A recorded person reaches for the robot's object; the synthetic receiver takes hold.
+
+Replaying a demonstration's receiver against the robot measures the robot against a real
+person's reach, but a recording cannot grasp: its hands go where the human giver's object
+was, not where the robot's is. So the take plays until its hands come within
+``handoff_distance_m`` of their grasp points on the robot's object (or the take's own
+transfer begins, or it ends); from there a :class:`ReactiveReceiver` continues the same
+reach from the same positions and velocities and takes hold physically. Every handover
+replays the take from its start, aligned with ``event/handover_start``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from shared.contract import HandoverStart
+from shared.mocap.receiver import ReactiveReceiver
+from shared.mocap.receiver_params import ReceiverParams
+from shared.mocap.replay import DemonstrationLike, DemonstrationReplay
+from shared.mocap.source import MocapFrame, MocapSource, ObjectObservation, Phase
+
+HANDOFF_DISTANCE_M = 0.05
+"""Replayed hands this close to their grasp points hand over to the synthetic receiver."""
+
+
+class ReplayThenReceiver(MocapSource):
+    """The demonstration's receiver until contact, then a reactive receiver (module docstring)."""
+
+    def __init__(self, demonstration: DemonstrationLike, params: ReceiverParams, *,
+                 handoff_distance_m: float = HANDOFF_DISTANCE_M) -> None:
+        self._demonstration = demonstration
+        self._params = params
+        self._handoff_distance_m = handoff_distance_m
+        self.handoffs = 0
+        self._restart()
+
+    def _restart(self) -> None:
+        self._replay = DemonstrationReplay(self._demonstration)
+        self._receiver: ReactiveReceiver | None = None
+        self._last: MocapFrame | None = None
+
+    @property
+    def replaying(self) -> bool:
+        """True while the recorded person's hands are shown, False once the receiver took over."""
+        return self._receiver is None
+
+    def on_handover_start(self, start: HandoverStart) -> None:
+        self._restart()
+
+    def counts(self) -> dict[str, int]:
+        return {"receiver_handoffs": self.handoffs}
+
+    def next_frame(self, now_s: float, *, scene: ObjectObservation | None = None) -> MocapFrame | None:
+        if self._receiver is None:
+            frame = self._replay.next_frame(now_s)
+            if frame is not None and not self._should_hand_off(frame, scene):
+                self._last = frame
+                return MocapFrame(time_s=now_s, left=frame.left, right=frame.right, phase=frame.phase)
+            if self._last is None or scene is None:
+                return self._last
+            self._hand_off(now_s, self._last, frame, scene)
+        return self._receiver.next_frame(now_s, scene=scene)
+
+    def _should_hand_off(self, frame: MocapFrame, scene: ObjectObservation | None) -> bool:
+        if scene is None:
+            return False
+        if frame.phase is Phase.TRANSFER:
+            return True
+        offsets = self._params.grasp.offsets_m(scene.half_width_m, scene.half_depth_m, rounded=scene.rounded)
+        gaps = (np.linalg.norm(frame.left - (scene.position + offsets[0])),
+                np.linalg.norm(frame.right - (scene.position + offsets[1])))
+        return max(gaps) <= self._handoff_distance_m
+
+    def _hand_off(self, now_s: float, last: MocapFrame, frame: MocapFrame | None, scene: ObjectObservation) -> None:
+        """The reactive receiver continues from the replayed hands (velocity from the last two frames)."""
+        current = frame if frame is not None else last
+        hands = np.stack([current.left, current.right])
+        dt_s = current.time_s - last.time_s
+        velocities = (hands - np.stack([last.left, last.right])) / dt_s if dt_s > 0 else np.zeros((2, 3))
+        self._receiver = ReactiveReceiver(self._params)
+        self._receiver.continue_reach(now_s, hands, velocities, scene)
+        self.handoffs += 1
