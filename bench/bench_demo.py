@@ -24,7 +24,7 @@ def run_demo(controller: str, handovers: int, seed: int, extra: list[str]) -> di
     with tempfile.TemporaryDirectory() as out:
         started = time.perf_counter()
         result = subprocess.run(
-            [sys.executable, "-m", "shared.cli", "demo", "--handovers", str(handovers), "--controller",
+            [sys.executable, "-m", "services.cli", "demo", "--handovers", str(handovers), "--controller",
              controller, "--seed", str(seed), "--out", out, "--json", *extra],
             capture_output=True, text=True, check=False,
         )

@@ -34,7 +34,7 @@ def wait_for_port(port: int, timeout_s: float = 10.0) -> None:
 
 def run_cli(*args: str, timeout_s: float = 120.0) -> subprocess.CompletedProcess:
     """Run ``handover ARGS`` (no bus flags added) to completion."""
-    return subprocess.run([sys.executable, "-m", "shared.cli", *args], cwd=REPO,
+    return subprocess.run([sys.executable, "-m", "services.cli", *args], cwd=REPO,
                           capture_output=True, text=True, timeout=timeout_s)
 
 
@@ -59,12 +59,12 @@ class Processes:
 
     def cli(self, *args: str, timeout_s: float = 60.0) -> subprocess.CompletedProcess:
         """Run ``handover ARGS --connect <router> --cell <cell>`` to completion."""
-        command = [sys.executable, "-m", "shared.cli", *args, "--connect", self.endpoint,
+        command = [sys.executable, "-m", "services.cli", *args, "--connect", self.endpoint,
                    "--cell", self.cell]
         return subprocess.run(command, cwd=REPO, capture_output=True, text=True, timeout=timeout_s)
 
     def cli_background(self, *args: str) -> subprocess.Popen:
-        command = [sys.executable, "-m", "shared.cli", *args, "--connect", self.endpoint,
+        command = [sys.executable, "-m", "services.cli", *args, "--connect", self.endpoint,
                    "--cell", self.cell]
         process = subprocess.Popen(command, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         self.started.append(process)

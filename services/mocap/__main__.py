@@ -1,3 +1,3 @@
-from shared.cli.run import service_main
+from services.launch import service_main
 
 raise SystemExit(service_main("mocap"))

@@ -66,7 +66,7 @@ def _skip_reason() -> str | None:
 
 
 def _cli(*args: str, timeout_s: float = 30.0) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "shared.cli", *args], cwd=REPO,
+    return subprocess.run([sys.executable, "-m", "services.cli", *args], cwd=REPO,
                           capture_output=True, text=True, timeout=timeout_s)
 
 
@@ -111,7 +111,7 @@ def test_compose_cell_hands_over(tmp_path: Path) -> None:
         # The router is healthy once `up -d` returns (the services depend on it), so
         # the first handover's end can be awaited from here on.
         echo = subprocess.Popen(
-            [sys.executable, "-m", "shared.cli", "echo", f"handover/{CELL}/event/handover_end",
+            [sys.executable, "-m", "services.cli", "echo", f"handover/{CELL}/event/handover_end",
              "--count", "1", "--timeout", str(HANDOVER_TIMEOUT_S), "--connect", endpoint,
              "--cell", CELL],
             cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,

@@ -109,7 +109,7 @@ def test_tools_fail_fast_with_a_clear_error_when_no_router_listens():
     from tests.conftest import REPO, free_port
 
     result = subprocess.run(
-        [sys.executable, "-m", "shared.cli", "echo", "handover/**", "--count", "1",
+        [sys.executable, "-m", "services.cli", "echo", "handover/**", "--count", "1",
          "--connect", f"tcp/127.0.0.1:{free_port()}"],
         cwd=REPO, capture_output=True, text=True, timeout=30,
     )

@@ -65,7 +65,7 @@ def test_sigterm_to_the_demo_stops_every_service_it_started(tmp_path):
     from tests.conftest import REPO
 
     recording = tmp_path / "stopped.mcap"
-    demo = subprocess.Popen([sys.executable, "-m", "shared.cli", "demo", "--handovers", "50", "--record",
+    demo = subprocess.Popen([sys.executable, "-m", "services.cli", "demo", "--handovers", "50", "--record",
                              str(recording), "--out", str(tmp_path), "--json"],
                             cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:

@@ -10,8 +10,8 @@ import pytest
 
 from shared.bus import BusConfig, open_client_session
 from shared.contract import ReceiverHands, RobotCommand, RobotState
-from shared.demo.cell import LocalCell
-from shared.demo.monitor import CellMonitor
+from services.cli.demo.cell import LocalCell
+from shared.monitoring.monitor import CellMonitor
 from shared.robot import arm_joint_limits, bimanual_urdf
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]

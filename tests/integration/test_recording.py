@@ -10,7 +10,7 @@ import msgpack
 import pytest
 
 from shared.bus import BusConfig, Node
-from shared.demo.cell import wait_for_services
+from services.cli.demo.cell import wait_for_services
 from shared.contract import ReceiverHands, decode
 from tests.conftest import run_cli
 from shared.recording import LoggedSample, McapLog, read_samples, replay, summarize

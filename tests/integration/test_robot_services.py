@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from shared.bus import BusConfig, Node
-from shared.demo.cell import wait_for_services
+from services.cli.demo.cell import wait_for_services
 from shared.contract import (
     GripPlan,
     HandPair,

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from shared.contract import Event, GripPlan
-from shared.demo.monitor import Seen, Trace
-from shared.demo.summary import summarize
+from shared.monitoring.monitor import Seen, Trace
+from shared.monitoring.summary import summarize
 
 
 def _end(index: int, outcome: str, max_m: float, mean_m: float, speed_mps: float = 0.3) -> Seen:
@@ -46,7 +46,7 @@ def test_summary_of_a_run_that_saw_nothing_has_nulls_not_zeros():
 
 def test_report_speeds_use_message_stamps_and_skip_handover_resets():
     from shared.contract import ReceiverHands
-    from shared.demo.report import _speeds_mps
+    from shared.monitoring.report import _speeds_mps
 
     def frame(stamp_s: float, x_m: float, received_s: float) -> Seen:
         return Seen(received_s, ReceiverHands(left=[x_m, 0, 1], right=[x_m, 0.3, 1], stamp=stamp_s, origin=stamp_s))

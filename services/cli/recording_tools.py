@@ -7,13 +7,12 @@ import json
 import threading
 from pathlib import Path
 
+import services.recorder as recorder
 from shared.config import add_config_args, config_from_args
 from shared.runtime import configure_logging, stop_on_signals
 
 
 def add_commands(subparsers: argparse._SubParsersAction) -> None:
-    import services.recorder as recorder
-
     record = subparsers.add_parser("record", help=recorder.HELP)
     recorder.add_arguments(record)
     add_config_args(record)
@@ -34,8 +33,6 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
 
 
 def record_command(args: argparse.Namespace) -> int:
-    import services.recorder as recorder
-
     configure_logging()
     return recorder.run(config_from_args(args), args)
 

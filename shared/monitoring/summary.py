@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 
 from shared.contract import GripPlan
-from shared.demo.monitor import Trace
+from shared.monitoring.monitor import Trace
 
 MM_PER_M = 1000.0
 MS_PER_S = 1000.0

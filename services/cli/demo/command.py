@@ -15,7 +15,7 @@ import sys
 import time
 from pathlib import Path
 
-from shared.cli.app import json_line
+from services.cli.output import json_line
 
 CONTROLLERS = ("hsmm", "baseline")
 STARTUP_S = 90.0
@@ -42,10 +42,10 @@ def add_command(subparsers: argparse._SubParsersAction) -> None:
 def demo_command(args: argparse.Namespace) -> int:
     from shared.bus import BusConfig, open_client_session
     from shared.config import REPO_ROOT, load_config
-    from shared.demo.cell import CellError, LocalCell
-    from shared.demo.monitor import CellMonitor
-    from shared.demo.report import write_report
-    from shared.demo.summary import summarize
+    from services.cli.demo.cell import CellError, LocalCell
+    from shared.monitoring.monitor import CellMonitor
+    from shared.monitoring.report import write_report
+    from shared.monitoring.summary import summarize
     from shared.episode import EpisodeConfig
     from shared.config import section
 

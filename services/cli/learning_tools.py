@@ -7,7 +7,7 @@ import json
 import sys
 from pathlib import Path
 
-from shared.cli.app import json_line
+from services.cli.output import json_line
 
 
 def _positive_int(text: str) -> int:

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from shared.contract import PHASES, Event, HandsPlan, ReceiverHands, RobotState
-from shared.demo.monitor import Trace
+from shared.monitoring.monitor import Trace
 
 
 def _speeds_mps(samples: list, position, breaks_s: list[float]) -> tuple[np.ndarray, np.ndarray]:

@@ -1,0 +1,3 @@
+from services.cli.app import main
+
+raise SystemExit(main())

@@ -1,0 +1,1 @@
+"""``handover demo``: the command (``command``) and the local cell it starts (``cell``)."""

@@ -1,3 +1,0 @@
-from shared.cli.app import main
-
-raise SystemExit(main())
