@@ -11,7 +11,8 @@ import time
 
 import numpy as np
 
-from shared.grip import GripConfig, GripStep, closed_form_hands
+from shared.grip import GripConfig, closed_form_hands
+from shared.grip.step import GripStep
 from common import write_results
 
 N = 500

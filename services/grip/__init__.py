@@ -19,9 +19,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
     from shared.config import section
-    from shared.contract import Event, GripPlan, HandsPlan, RobotState
+    from shared.contract import GripPlan, HandoverStart, HandsPlan, RobotState
     from shared.episode import EpisodeGate
-    from shared.grip import GripConfig, GripStep
+    from shared.grip import GripConfig
+    from shared.grip.step import GripStep
     from shared.runtime import service_node
 
     step = GripStep(section(tree, "grip", GripConfig))
@@ -30,11 +31,11 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
     with service_node("grip", tree) as node:
         node.subscribe(HandsPlan)
         node.subscribe(RobotState)
-        node.subscribe(Event, "handover_start")
+        node.subscribe(HandoverStart)
         publish = node.publisher(GripPlan)
         for message in gate.screen(node.messages(), node.counters):
             match message:
-                case Event():
+                case HandoverStart():
                     needs_reset = True
                 case RobotState(hands=hands) if needs_reset:
                     step.reset(hands.left, hands.right)

@@ -26,7 +26,7 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
     import time
 
     from shared.config import section
-    from shared.contract import Event, GripPlan, RobotCommand, RobotState
+    from shared.contract import GripPlan, HandoverStart, RobotCommand, RobotState
     from shared.episode import EpisodeGate
     from shared.gripper_policy import GripperConfig, GripperPolicy
     from shared.kinematics import BimanualIK, IkConfig
@@ -43,11 +43,11 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
     with service_node("ik", tree) as node:
         node.subscribe(GripPlan)
         node.subscribe(RobotState)
-        node.subscribe(Event, "handover_start")
+        node.subscribe(HandoverStart)
         publish = node.publisher(RobotCommand)
         for message in gate.screen(node.messages(), node.counters):
             match message:
-                case Event():
+                case HandoverStart():
                     gripper.reset()
                     ik.reset()
                     state, hold_pending = None, True

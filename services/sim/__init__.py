@@ -42,11 +42,12 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
         os.environ.setdefault("MUJOCO_GL", "egl")  # read by MuJoCo at import, below
     from services.sim.adapter import state_message
     from shared.config import section
-    from shared.contract import Event, ReceiverHands, RobotCommand, RobotState
-    from shared.episode import EpisodeConfig, EpisodeGate, EpisodeMonitor
+    from shared.contract import HandoverEnd, HandoverStart, HandoverStartDetail, ReceiverHands, RobotCommand, RobotState
+    from shared.episode import EpisodeGate
     from shared.robot import MountConfig
     from shared.runtime import ControlConfig, Ticker, service_node
     from shared.sim import SimConfig, Simulator
+    from shared.sim.episode import EpisodeConfig, EpisodeMonitor
 
     mount = dataclasses.replace(section(tree, "robot", MountConfig), collision="mesh")
     period_s = section(tree, "control", ControlConfig).period_s
@@ -66,17 +67,17 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
         node.subscribe(RobotCommand)
         node.subscribe(ReceiverHands)
         publish_state = node.publisher(RobotState)
-        announce_start = node.publisher(Event, "handover_start")
-        announce_end = node.publisher(Event, "handover_end")
+        announce_start = node.publisher(HandoverStart)
+        announce_end = node.publisher(HandoverEnd)
 
         def start(index: int) -> EpisodeMonitor:
             name = next(objects)
             state = simulator.reset(name)
             depth_m, width_m, height_m = simulator.obj.size_m
-            gate.start(announce_start.put(Event(kind="handover_start", detail={
-                "index": index, "object": name, "grip_width_m": simulator.obj.grip_width_m,
-                "shape": simulator.obj.shape.value, "depth_m": depth_m, "width_m": width_m, "height_m": height_m,
-            })))
+            gate.start(announce_start.put(HandoverStart(detail=HandoverStartDetail(
+                index=index, object=name, grip_width_m=simulator.obj.grip_width_m,
+                shape=simulator.obj.shape.value, depth_m=depth_m, width_m=width_m, height_m=height_m,
+            ))))
             LOG.info("handover %d: %s", index, name)
             return EpisodeMonitor(episode, index=index, object_name=name, start=state)
 
@@ -100,7 +101,7 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
             tick += 1
             report = monitor.update(state)
             if report is not None:
-                announce_end.put(Event(kind="handover_end", detail=report.detail()))
+                announce_end.put(HandoverEnd(detail=report.detail()))
                 LOG.info("handover %d %s after %.1f s", report.index, report.outcome, report.duration_s)
                 index += 1
                 monitor = start(index)

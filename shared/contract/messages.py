@@ -180,6 +180,70 @@ class Event(Message):
 
 
 @dataclass(frozen=True, kw_only=True)
+class HandoverStartDetail(Record):
+    """The object the simulator has just put in the robot's grippers."""
+
+    index: int = spec(Count(), doc="handover number, from 0")
+    object: str = spec(Text(), doc="catalogue name of the object")
+    grip_width_m: float = spec(Real(0.0, 10.0), doc="distance between the robot's hands holding it [m]")
+    shape: str = spec(Text(), doc="'box', 'cylinder' or 'sphere'")
+    depth_m: float = spec(Real(0.0, 10.0), doc="extent along x, toward the receiver [m]")
+    width_m: float = spec(Real(0.0, 10.0), doc="extent along y, between the robot's hands [m]")
+    height_m: float = spec(Real(0.0, 10.0), doc="extent along z [m]")
+
+
+@dataclass(frozen=True, kw_only=True)
+class HandoverEndDetail(Record):
+    """How one handover ended, as the simulator judged it."""
+
+    index: int = spec(Count(), doc="handover number, from 0")
+    object: str = spec(Text(), doc="catalogue name of the object")
+    outcome: str = spec(Text(), doc="'succeeded', 'dropped' or 'timed_out'")
+    succeeded: bool = spec(Flag(), doc="outcome is succeeded")
+    dropped: bool = spec(Flag(), doc="outcome is dropped")
+    duration_s: float = spec(Real(0.0), doc="from start to end [s]")
+    robot_hold_width_error_max_m: float = spec(
+        Real(0.0), doc="largest grip width error while the robot alone held the object [m]")
+    robot_hold_width_error_mean_m: float = spec(Real(0.0), doc="mean of that error [m]")
+    hand_speed_max_mps: float = spec(Real(0.0), doc="robot hands' peak speed while holding [m/s]")
+    released_at_s: float | None = spec(
+        Optional(Real(0.0)), doc="when the robot let go, from the start [s]", default=None)
+
+
+@dataclass(frozen=True, kw_only=True)
+class HandoverStart(Event):
+    """``event/handover_start``: an ``Event`` whose ``detail`` names the object (typed)."""
+
+    TOPIC: ClassVar[str] = "event/handover_start"
+
+    kind: str = spec(Text(), doc="always 'handover_start'", default="handover_start")
+    detail: HandoverStartDetail = spec(Nested(HandoverStartDetail), doc="the object handed over")
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        _check_kind(self, "handover_start")
+
+
+@dataclass(frozen=True, kw_only=True)
+class HandoverEnd(Event):
+    """``event/handover_end``: an ``Event`` whose ``detail`` says how the handover ended (typed)."""
+
+    TOPIC: ClassVar[str] = "event/handover_end"
+
+    kind: str = spec(Text(), doc="always 'handover_end'", default="handover_end")
+    detail: HandoverEndDetail = spec(Nested(HandoverEndDetail), doc="the outcome and its measures")
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        _check_kind(self, "handover_end")
+
+
+def _check_kind(event: Event, kind: str) -> None:
+    if event.kind != kind:
+        raise ContractError(f"{type(event).__name__}: kind must be {kind!r}, got {event.kind!r}")
+
+
+@dataclass(frozen=True, kw_only=True)
 class ServiceStats(Message):
     """Per-service counters, published once a second (key ``stats/<service>``)."""
 
@@ -196,5 +260,7 @@ MESSAGE_TYPES: tuple[type[Message], ...] = (
     GripPlan,
     RobotCommand,
     Event,
+    HandoverStart,
+    HandoverEnd,
     ServiceStats,
 )

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 import zenoh
 
-from shared.contract import Event, Message, RobotCommand, ServiceStats, decode_for_key
+from shared.contract import Message, RobotCommand, ServiceStats, decode_for_key
 from shared.errors import ContractError
 
 
@@ -37,9 +37,6 @@ class Trace:
 
     def of(self, message_type: type[Message]) -> list[Seen]:
         return self.messages.get(message_type.__name__, [])
-
-    def events(self, kind: str) -> list[Event]:
-        return [s.message for s in self.of(Event) if s.message.kind == kind]
 
 
 class CellMonitor:
@@ -69,10 +66,10 @@ class CellMonitor:
             if isinstance(message, RobotCommand):
                 self.trace.latencies_s.append(now_s - message.origin)
 
-    def count(self, kind: str) -> int:
-        """How many events of ``kind`` have been seen so far."""
+    def count(self, message_type: type[Message]) -> int:
+        """How many messages of ``message_type`` have been seen so far."""
         with self._lock:
-            return len(self.trace.events(kind))
+            return len(self.trace.of(message_type))
 
     def close(self) -> None:
         self._subscriber.undeclare()

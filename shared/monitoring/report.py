@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from shared.contract import PHASES, Event, HandsPlan, ReceiverHands, RobotState
+from shared.contract import PHASES, HandoverEnd, HandoverStart, HandsPlan, ReceiverHands, RobotState
 from shared.monitoring.monitor import Trace
 
 
@@ -50,7 +50,7 @@ def write_report(trace: Trace, path: Path, *, title: str) -> Path | None:
                           color="tab:orange", label=f"receiver {side}")
         axis.set_ylabel(label)
     axes[0].legend(loc="upper right", ncol=4, fontsize=8)
-    starts_s = [e.received_s for e in trace.of(Event) if e.message.kind == "handover_start"]
+    starts_s = [e.received_s for e in trace.of(HandoverStart)]
     for samples, sample_t, hands, colour, who in (
         (states, state_t, lambda m, side: getattr(m.hands, side), "tab:blue", "robot"),
         (receivers, receiver_t, lambda m, side: getattr(m, side), "tab:orange", "receiver"),
@@ -70,12 +70,11 @@ def write_report(trace: Trace, path: Path, *, title: str) -> Path | None:
         axes[4].legend(loc="upper right", ncol=3, fontsize=8)
     axes[4].set_ylabel("phase probability")
     axes[4].set_xlabel("time [s]")
-    for seen in trace.of(Event):
-        detail = seen.message.detail or {}
-        colour = "grey" if seen.message.kind == "handover_start" else (
-            "tab:green" if detail.get("succeeded") else "tab:red")
+    marks = [(s.received_s, "grey") for s in trace.of(HandoverStart)] + [
+        (s.received_s, "tab:green" if s.message.detail.succeeded else "tab:red") for s in trace.of(HandoverEnd)]
+    for received_s, colour in marks:
         for axis in axes:
-            axis.axvline(seen.received_s - t0, color=colour, linestyle=":", linewidth=1)
+            axis.axvline(received_s - t0, color=colour, linestyle=":", linewidth=1)
     axes[0].set_title(title)
     figure.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from shared.contract import GripPlan
+from shared.contract import GripPlan, HandoverEnd
 from shared.monitoring.monitor import Trace
 
 MM_PER_M = 1000.0
@@ -24,7 +24,7 @@ def _stats(values: list[float], scale: float, names: tuple[str, ...]) -> dict[st
 
 def summarize(trace: Trace, *, requested: int, controller: str, recording: str | None) -> dict[str, Any]:
     """The fields of DESIGN.md's ``demo`` JSON, and per-handover and per-service detail."""
-    ends = [e.detail or {} for e in trace.events("handover_end")][:requested]
+    ends = [s.message.detail.to_wire() for s in trace.of(HandoverEnd)][:requested]
     hold_max_m = [float(d["robot_hold_width_error_max_m"]) for d in ends]
     hold_mean_m = [float(d["robot_hold_width_error_mean_m"]) for d in ends]
     planned_m = [s.message.width_error_m for s in trace.of(GripPlan) if s.message.width_error_m is not None]

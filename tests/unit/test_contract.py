@@ -13,6 +13,8 @@ from shared.contract import (
     MESSAGE_TYPES,
     Event,
     GripPlan,
+    HandoverEnd,
+    HandoverStart,
     HandPair,
     HandsPlan,
     ObjectPose,
@@ -50,6 +52,11 @@ EXAMPLES = [
     RobotCommand(q=Q, gripper=[0.08, 0.08], reached=[True, False], limited=True),
     Event(kind="handover_end", detail={"succeeded": True, "duration_s": 4.2, "object": "book"}),
     ServiceStats(service="ik", counters={"received": 10, "published": 9}),
+    HandoverStart(detail={"index": 0, "object": "book", "grip_width_m": 0.24, "shape": "box",
+                          "depth_m": 0.17, "width_m": 0.24, "height_m": 0.04}),
+    HandoverEnd(detail={"index": 0, "object": "book", "outcome": "succeeded", "succeeded": True,
+                        "dropped": False, "duration_s": 4.2, "robot_hold_width_error_max_m": 0.001,
+                        "robot_hold_width_error_mean_m": 0.0005, "hand_speed_max_mps": 0.3}),
 ]
 
 
@@ -73,7 +80,7 @@ def test_keys_map_to_their_message_types():
     assert topic_key("cell0", RobotState) == "handover/cell0/robot/state"
     assert topic_key("lab-2", ServiceStats, "ik") == "handover/lab-2/stats/ik"
     for message in EXAMPLES:
-        suffix = {"Event": "handover_end", "ServiceStats": "ik"}.get(type(message).__name__)
+        suffix = {"Event": "fault", "ServiceStats": "ik"}.get(type(message).__name__)
         assert message_type_for_key(topic_key("cell0", type(message), suffix)) is type(message)
 
 
@@ -208,3 +215,27 @@ def test_truncated_and_spliced_bytes_raise_only_contract_errors(noise, cut):
         decode_for_key("handover/cell0/robot/state", spliced)
     except ContractError:
         pass
+
+
+def test_handover_events_are_typed_events_on_their_own_keys_and_stay_plain_maps():
+    start, end = EXAMPLES[-2], EXAMPLES[-1]
+    assert message_type_for_key("handover/cell0/event/handover_start") is HandoverStart
+    assert isinstance(decode_for_key("handover/cell0/event/handover_end", encode(end)), HandoverEnd)
+    wire = msgpack.unpackb(encode(start))  # what an external tool reads: detail.* as before
+    assert wire["kind"] == "handover_start" and wire["detail"]["depth_m"] == 0.17
+    generic = decode(Event, encode(end))  # an old reader of event/* still understands it
+    assert generic.detail["outcome"] == "succeeded" and "released_at_s" not in generic.detail
+
+
+def test_handover_events_refuse_a_wrong_kind_or_a_missing_detail():
+    start = EXAMPLES[-2]
+    with pytest.raises(ContractError, match="kind must be 'handover_start'"):
+        HandoverStart(kind="handover_end", detail=start.detail)
+    wire = start.to_wire()
+    del wire["detail"]["depth_m"]
+    with pytest.raises(ContractError, match="depth_m"):
+        HandoverStart.from_wire(wire)
+    wire = start.to_wire()
+    wire["detail"]["grip_width_m"] = float("nan")
+    with pytest.raises(ContractError, match="grip_width_m"):
+        HandoverStart.from_wire(wire)

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from shared.contract import Event, GripPlan
+from shared.contract import GripPlan, HandoverEnd
 from shared.monitoring.monitor import Seen, Trace
 from shared.monitoring.summary import summarize
 
@@ -13,12 +13,12 @@ def _end(index: int, outcome: str, max_m: float, mean_m: float, speed_mps: float
               "dropped": outcome == "dropped", "duration_s": 3.0,
               "robot_hold_width_error_max_m": max_m, "robot_hold_width_error_mean_m": mean_m,
               "hand_speed_max_mps": speed_mps}
-    return Seen(0.0, Event(kind="handover_end", detail=detail))
+    return Seen(0.0, HandoverEnd(detail=detail))
 
 
 def test_summary_counts_outcomes_and_converts_units():
     trace = Trace()
-    trace.messages["Event"] = [
+    trace.messages["HandoverEnd"] = [
         _end(0, "succeeded", 0.0004, 0.0001),
         _end(1, "dropped", 0.002, 0.001),
         _end(2, "timed_out", 0.0001, 0.0001, speed_mps=0.0),

@@ -3,7 +3,8 @@
 import pytest
 
 from shared.contract import Event, ReceiverHands, RobotCommand
-from shared.episode import EpisodeConfig, EpisodeGate, EpisodeMonitor, Outcome
+from shared.episode import EpisodeGate
+from shared.sim.episode import EpisodeConfig, EpisodeMonitor, Outcome
 from shared.errors import ConfigError
 from shared.sim import Simulator
 

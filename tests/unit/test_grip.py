@@ -8,14 +8,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from shared.errors import SolverError
-from shared.grip import (
-    GripConfig,
-    GripStatus,
-    GripStep,
-    closed_form_hands,
-    minimal_rotation,
-    next_grip_vector,
-)
+from shared.grip import GripConfig, closed_form_hands, minimal_rotation, next_grip_vector
+from shared.grip.step import GripStatus, GripStep
 
 LEFT0 = np.array([0.40, 0.18, 0.95])
 RIGHT0 = np.array([0.40, -0.18, 0.95])

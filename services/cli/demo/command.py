@@ -40,14 +40,14 @@ def add_command(subparsers: argparse._SubParsersAction) -> None:
 
 
 def demo_command(args: argparse.Namespace) -> int:
-    from shared.bus import BusConfig, open_client_session
-    from shared.config import REPO_ROOT, load_config
     from services.cli.demo.cell import CellError, LocalCell
+    from shared.bus import BusConfig, open_client_session
+    from shared.config import REPO_ROOT, load_config, section
+    from shared.contract import HandoverEnd
     from shared.monitoring.monitor import CellMonitor
     from shared.monitoring.report import write_report
     from shared.monitoring.summary import summarize
-    from shared.episode import EpisodeConfig
-    from shared.config import section
+    from shared.sim.episode import EpisodeConfig
 
     if args.handovers < 1:
         raise CellError(f"--handovers must be >= 1, got {args.handovers}")
@@ -84,7 +84,7 @@ def demo_command(args: argparse.Namespace) -> int:
             sim_args += ["--video", str(out / "handover.gif")]
         cell.start("sim", *sim_args)
         deadline = time.monotonic() + STARTUP_S + args.handovers * (timeout_s + 10.0)
-        while (done := monitor.count("handover_end")) < args.handovers:
+        while (done := monitor.count(HandoverEnd)) < args.handovers:
             cell.check_alive()
             progress.update(done - progress.n)
             if time.monotonic() > deadline:
