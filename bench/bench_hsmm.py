@@ -21,7 +21,9 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from shared.data import load_dataset, resample  # noqa: E402
-from shared.learning import HsmmPlanner, OnlineFeatures, PlannerInput, forward, load_model, train  # noqa: E402
+from shared.learning import OnlineFeatures, forward, load_model  # noqa: E402
+from shared.learning.training import train  # noqa: E402
+from shared.planning import HsmmPlanner, PlannerInput  # noqa: E402
 from common import write_results
 
 LENGTHS = (100, 1000, 10000)

@@ -22,7 +22,7 @@ import mujoco
 import numpy as np
 
 from shared.sim import Simulator
-from shared.sim.scene import RECEIVER_PALM_HALF_M
+from shared.receiver_palm import RECEIVER_PALM_HALF_M
 from common import write_results
 
 SIM_SECONDS = 10.0

@@ -26,7 +26,6 @@ from enum import Enum
 
 from shared.errors import ConfigError
 
-PANDA_MAX_OPENING_M = 0.08
 # A pinch needs a few mm of clearance below the 80 mm maximum opening to get the
 # fingers around the object.
 PINCH_MAX_HEIGHT_M = 0.075

@@ -22,9 +22,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
-    from services.planning import plan_limits, run_planner
+    from services.planning import run_planner
     from shared.config import section
-    from shared.learning import BaselinePlanner
+    from shared.planning import BaselinePlanner, plan_limits
     from shared.runtime import ControlConfig
 
     config = section(tree, "baseline", BaselineServiceConfig)

@@ -85,7 +85,7 @@ def synth_command(args: argparse.Namespace) -> int:
 
 
 def train_command(args: argparse.Namespace) -> int:
-    from shared.learning import TrainConfig, train
+    from shared.learning.training import TrainConfig, train
 
     config = TrainConfig(train_pairs=tuple(args.pairs.split(",")) if args.pairs else None)
     progress = _Progress("train")
@@ -111,7 +111,7 @@ def train_command(args: argparse.Namespace) -> int:
 
 
 def eval_command(args: argparse.Namespace) -> int:
-    from shared.learning import evaluate
+    from shared.learning.evaluation import evaluate
 
     result = evaluate(args.dataset, args.model, out_dir=args.plots)
     if args.json:

@@ -23,9 +23,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
-    from services.planning import plan_limits, run_planner
+    from services.planning import run_planner
     from shared.config import REPO_ROOT, section
-    from shared.learning import HsmmPlanner, load_model
+    from shared.learning import load_model
+    from shared.planning import HsmmPlanner, plan_limits
     from shared.runtime import ControlConfig
 
     config = section(tree, "hsmm", HsmmServiceConfig)

@@ -19,7 +19,7 @@ from shared.data.demonstration import Demonstration, resample
 from shared.errors import DatasetError
 from shared.learning.metrics import arrival_time_s, dtw_m, mean_squared_jerk, rmse_m
 from shared.learning.model import TrainedModel, load_model
-from shared.learning.planner import BaselinePlanner, HsmmPlanner, Planner, PlannerInput
+from shared.planning import BaselinePlanner, HsmmPlanner, Planner, PlannerInput
 from shared.learning.plots import plot_run
 
 ARRIVAL_TOLERANCE_M = 0.05

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 
 from shared.errors import ConfigError
+from shared.receiver_palm import PALM_FACE_GAP_M, PALM_HALF_LENGTH_M, PALM_HALF_THICKNESS_M
 
 
 def _check_range(name: str, value: float, low: float, high: float, unit: str) -> None:
@@ -30,14 +31,14 @@ class GraspPoints:
     so the palm touches the face rather than pushing into the object) and
     ``lateral_fraction`` of the half-width out from the centre. The palm is
     ``palm_half_thickness_m`` thick either side of its centre (the simulator's
-    palm proxy is 2.4 cm thick). The receiver
+    palm proxy, shared.receiver_palm). The receiver
     faces -x, so its left hand is on the -y side.
     """
 
-    near_face_offset_m: float = 0.052
+    near_face_offset_m: float = round(PALM_HALF_LENGTH_M + PALM_FACE_GAP_M, 6)
     lateral_fraction: float = 0.6
     height_offset_m: float = 0.0
-    palm_half_thickness_m: float = 0.012
+    palm_half_thickness_m: float = PALM_HALF_THICKNESS_M
 
     def __post_init__(self) -> None:
         _check_range("near_face_offset_m", self.near_face_offset_m, -0.3, 0.3, "m")

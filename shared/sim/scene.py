@@ -25,6 +25,7 @@ from shared.robot import (
 )
 from shared.sim.config import SimConfig
 from shared.objects import HandoverObject, Shape
+from shared.receiver_palm import RECEIVER_PALM_HALF_M
 
 SIDES = ("left", "right")
 OBJECT_BODY = "object"
@@ -33,8 +34,6 @@ CAMERAS = ("front", "side", "top")
 # Where the receiver's hands wait before the first mocap frame: out of reach of
 # everything, so an absent receiver cannot touch the object.
 RECEIVER_PARK_M = {"left": (2.0, -0.3, 1.0), "right": (2.0, 0.3, 1.0)}
-# Palm proxy: 9 cm long (x), 2.4 cm thick (y, the palm faces the object), 12 cm tall.
-RECEIVER_PALM_HALF_M = (0.045, 0.012, 0.06)
 
 
 @dataclass(frozen=True)

@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from shared.learning import BaselinePlanner, PlanLimits, PlannerInput, StraightLineController
+from shared.learning import StraightLineController
+from shared.planning import BaselinePlanner, PlanLimits, PlannerInput
 
 
 def test_moves_straight_with_speed_limit_and_stops_at_standoff() -> None:

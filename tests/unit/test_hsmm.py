@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from shared.errors import ModelError
-from shared.learning import FitOptions, HsmmParams, OnlineForward, backward, fit_em, fit_supervised, forward
+from shared.learning import HsmmParams, OnlineForward, backward, forward
+from shared.learning.fitting import FitOptions, fit_em, fit_supervised
 
 
 def _model(k: int = 3, dim: int = 2, seed: int = 0, rate_hz: float = 10.0) -> HsmmParams:

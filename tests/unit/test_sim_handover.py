@@ -7,7 +7,7 @@ import pytest
 
 from shared.sim import Simulator
 from shared.sim.holding import holding_posture
-from shared.sim.scene import RECEIVER_PALM_HALF_M
+from shared.receiver_palm import RECEIVER_PALM_HALF_M
 
 OPEN_M = [0.08, 0.08]
 PALM_HALF_Y_M = RECEIVER_PALM_HALF_M[1]

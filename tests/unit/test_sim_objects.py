@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import pytest
 
+from shared.contract import GRIPPER_MAX_OPENING_M
 from shared.errors import ConfigError
 from shared.objects import (
     DATASET_OBJECTS,
-    PANDA_MAX_OPENING_M,
     STUDY_OBJECTS,
     GraspStyle,
     HandoverObject,
@@ -49,7 +49,7 @@ def test_grip_width_follows_the_grasp_style(name: str) -> None:
     obj = get_object(name)
     width_y = obj.size_m[1]
     if obj.grasp_style is GraspStyle.PINCH:
-        assert obj.size_m[2] < PANDA_MAX_OPENING_M
+        assert obj.size_m[2] < GRIPPER_MAX_OPENING_M
         assert obj.grip_width_m < width_y
         assert obj.closed_opening_m == pytest.approx(obj.size_m[2])
     else:

@@ -10,7 +10,10 @@ import pytest
 
 from shared.data import load_dataset
 from shared.errors import ModelError
-from shared.learning import HsmmPlanner, PlannerInput, evaluate, evaluate_model, load_model, rollout, train
+from shared.learning import load_model
+from shared.learning.evaluation import evaluate, evaluate_model, rollout
+from shared.learning.training import train
+from shared.planning import HsmmPlanner, PlannerInput
 
 DEMOS = Path(__file__).resolve().parents[2] / "data" / "demos"
 

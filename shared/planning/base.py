@@ -1,4 +1,4 @@
-"""Online step objects that turn receiver observations into the robot's next hand positions.
+"""The interface both planners implement, and the integration they share.
 
 Both planners are bus-free and deterministic and share one small interface, so the
 service, the evaluation and the tests drive them identically. They assume one call per
@@ -18,35 +18,25 @@ last finite value (before any, the planner holds the robot still and reports the
 phase); a non-finite robot hand by the planner's own last prediction; a missing object
 by the midpoint of the robot's hands (the robot holds it until the receiver takes it).
 
-``PlanLimits`` bounds what either velocity law asks for, as a giver's arm would: an
-acceleration limit (a controller that jumps to full speed makes servos overshoot) and,
-while the robot holds the object and the input says where contact happens, an approach
-limit: the object closes on the receiver's nearer hand no faster than the remaining gap
-over ``approach_time_s``, so the robot slows into the hand instead of pushing the object
-into a palm that has already stopped (which strains the grip). Given the grip stage's
-workspace boxes, the hands also brake before their walls rather than being stopped at one.
+``PlanLimits`` (``shared.planning.limits``) bounds what either velocity law asks for, as a
+giver's arm would: an acceleration limit (a controller that jumps to full speed makes
+servos overshoot) and, while the robot holds the object and the input says where contact
+happens, an approach limit: the object closes on the receiver's nearer hand no faster than
+the remaining gap over ``approach_time_s``, so the robot slows into the hand instead of
+pushing the object into a palm that has already stopped (which strains the grip). Given
+the grip stage's workspace boxes, the hands also brake before their walls rather than
+being stopped at one.
 """
 
 from __future__ import annotations
 
-import dataclasses
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
-from shared.learning.baseline import StraightLineController
-from shared.learning.features import OnlineFeatures
-from shared.learning.forward import OnlineForward
-from shared.learning.gmr import GmrRegressor
-from shared.learning.model import TrainedModel
-
-Vec3 = tuple[float, float, float]
-
-STALL_FRACTION = 0.1
-"""The baseline's hands count as met when they close in on the receiver's hands slower
-than this fraction of its speed limit (both are then holding the object, or stuck)."""
+from shared.planning.limits import PlanLimits
 
 
 def _vec3(value: object, name: str, allow_none: bool = False) -> NDArray[np.float64] | None:
@@ -95,56 +85,20 @@ class PlannerOutput:
     phase: NDArray[np.float64]
 
 
-@dataclass(frozen=True)
-class PlanLimits:
-    """Bounds on the planned hands, whatever the velocity law asks (m, s).
-
-    max_lead_m: how far the plan may run ahead of the measured hands before the next
-        step's v x dt is added. A PD-servoed arm trails its command by ~speed x 0.1 s
-        (the simulated Panda without ``sim.velocity_feedforward``), so at 50 Hz 1 cm
-        allows ~0.2 m/s; the IK (one QP per cycle, joint speed limits) reaches targets
-        up to ~2 cm away exactly and farther ones only partly, which strains the grip.
-    max_accel_mps2: largest change of a hand's planned velocity per second; None: no limit.
-    approach_time_s: with ``PlannerInput.contact_x_m``, the object's speed toward the
-        receiver's nearer hand is at most the remaining gap / this; None: no limit.
-    workspace_m: per hand (left, right) the (lower, upper) corners of the box the grip
-        stage keeps it in. With ``max_accel_mps2`` the hands brake before its walls (speed
-        toward a wall at most what can stop in the room left) instead of being stopped at
-        one within a cycle, which jerks a held object. None: no braking.
-    """
-
-    max_lead_m: float = 0.01
-    max_accel_mps2: float | None = None
-    approach_time_s: float | None = None
-    workspace_m: tuple[tuple[Vec3, Vec3], tuple[Vec3, Vec3]] | None = None
-
-    def with_min_x(self, x_min_m: float) -> PlanLimits:
-        """These limits with both workspace boxes starting no nearer the robot than ``x_min_m``
-        (e.g. so that a deep held object's back stays clear of the arms); unchanged without boxes."""
-        if self.workspace_m is None:
-            return self
-        boxes = tuple(((max(lower[0], x_min_m), lower[1], lower[2]), upper) for lower, upper in self.workspace_m)
-        return dataclasses.replace(self, workspace_m=boxes)
-
-    def __post_init__(self) -> None:
-        if not self.max_lead_m > 0:
-            raise ValueError("max_lead_m must be positive")
-        for name in ("max_accel_mps2", "approach_time_s"):
-            value = getattr(self, name)
-            if value is not None and not value > 0:
-                raise ValueError(f"{name} must be positive or None")
-
-
 class Planner(ABC):
     """The step interface both controllers implement."""
 
     rate_hz: float
-    limits: PlanLimits
-    """Bounds on the plan; a service may replace them between handovers (e.g. per object)."""
+
+    @property
+    @abstractmethod
+    def limits(self) -> PlanLimits:
+        """The bounds on the plan of the current handover (fixed until the next ``reset``)."""
 
     @abstractmethod
-    def reset(self) -> None:
-        """Forget everything; the next step starts a new handover."""
+    def reset(self, limits: PlanLimits | None = None) -> None:
+        """Forget everything; the next step starts a new handover, bounded by ``limits``
+        (default: the limits the planner was built with)."""
 
     @abstractmethod
     def step(self, obs: PlannerInput) -> PlannerOutput:
@@ -163,18 +117,23 @@ class _HoldLast:
         return self.value
 
 
-class _PlannerBase(Planner):
+class IntegratingPlanner(Planner):
     """Shared missing-data handling and plan integration; subclasses provide the velocity law."""
 
     def __init__(self, rate_hz: float, prior: NDArray[np.float64], limits: PlanLimits) -> None:
         if not rate_hz > 0:
             raise ValueError("rate_hz must be positive")
         self.rate_hz = rate_hz
-        self.limits = limits
+        self._built_limits = limits
         self._prior = prior
         self.reset()
 
-    def reset(self) -> None:
+    @property
+    def limits(self) -> PlanLimits:
+        return self._limits
+
+    def reset(self, limits: PlanLimits | None = None) -> None:
+        self._limits = self._built_limits if limits is None else limits
         self._held = {k: _HoldLast() for k in ("rl", "rr")}
         self._plan: dict[str, NDArray[np.float64] | None] = {"left": None, "right": None}
         self._last_phase = self._prior.copy()
@@ -273,75 +232,3 @@ class _PlannerBase(Planner):
                     right: NDArray[np.float64], obj: NDArray[np.float64],
                     robot_holds: bool) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """(velocity_left, velocity_right, phase) for finite inputs."""
-
-
-class HsmmPlanner(_PlannerBase):
-    """Features -> online HSMM forward over the input marginal -> GMR velocities -> clamp."""
-
-    def __init__(self, model: TrainedModel, rate_hz: float | None = None, max_speed_mps: float = 1.2, *,
-                 limits: PlanLimits = PlanLimits()) -> None:
-        self.model = model
-        rate = model.rate_hz if rate_hz is None else rate_hz
-        self.max_speed_mps = max_speed_mps
-        self._features = OnlineFeatures(model.layout, rate, model.dist_ref_m)
-        self._forward = OnlineForward(model.hsmm.marginal(model.input_dims), rate)
-        self._gmr = GmrRegressor.from_joint(model.hsmm.means, model.hsmm.covs, model.input_dims, model.output_dims)
-        super().__init__(rate, model.hsmm.init, limits)
-
-    def reset(self) -> None:
-        super().reset()
-        self._features.reset()
-        self._forward.reset()
-
-    @property
-    def state_bytes(self) -> int:
-        """Memory held between steps (bounded: independent of how long it has run)."""
-        return self._features.state_bytes + self._forward.state_bytes
-
-    def _velocities(self, rl, rr, left, right, obj, robot_holds):  # type: ignore[no-untyped-def]
-        x = self._features.step(rl, rr, left, right, obj)
-        z = self.model.normaliser.apply(x, self.model.input_dims)
-        h = self._forward.step(self._forward.params.log_emission(z))
-        v = self.model.normaliser.invert(self._gmr.predict(z, h), self.model.output_dims)
-        return self._clamp(v[:3]), self._clamp(v[3:]), h
-
-    def _clamp(self, v: NDArray[np.float64]) -> NDArray[np.float64]:
-        speed = float(np.linalg.norm(v))
-        return v if speed <= self.max_speed_mps else v * (self.max_speed_mps / speed)
-
-
-class BaselinePlanner(_PlannerBase):
-    """Straight toward the receiver's hands (robot left -> receiver right). Phase is reach
-    until both hands are at the standoff or no longer closing in on the receiver's hands
-    (the hands meet on an object too deep for the standoff), then transfer. Once the robot
-    has let go (``PlannerInput.robot_holds`` False) the hands go straight back to where they
-    started after the last reset, phase retreat: chasing the receiver's hands after the
-    handover would only get in the person's way."""
-
-    def __init__(self, rate_hz: float, speed_limit_mps: float = 0.5, standoff_m: float = 0.15, *,
-                 limits: PlanLimits = PlanLimits()) -> None:
-        self.controller = StraightLineController(speed_limit_mps, standoff_m)
-        self._home_controller = StraightLineController(speed_limit_mps, 0.0)
-        super().__init__(rate_hz, np.array([1.0, 0.0, 0.0]), limits)
-
-    def reset(self) -> None:
-        super().reset()
-        self._home: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
-        self._last_gaps_m: NDArray[np.float64] | None = None
-
-    def _velocities(self, rl, rr, left, right, obj, robot_holds):  # type: ignore[no-untyped-def]
-        if self._home is None:
-            self._home = (left.copy(), right.copy())
-        dt_s = 1.0 / self.rate_hz
-        if not robot_holds:
-            v_left = (self._home_controller.next_position(left, self._home[0], dt_s) - left) / dt_s
-            v_right = (self._home_controller.next_position(right, self._home[1], dt_s) - right) / dt_s
-            return v_left, v_right, np.array([0.0, 0.0, 1.0])
-        v_left = (self.controller.next_position(left, rr, dt_s) - left) / dt_s
-        v_right = (self.controller.next_position(right, rl, dt_s) - right) / dt_s
-        gaps_m = np.array([np.linalg.norm(rr - left), np.linalg.norm(rl - right)])
-        closing_mps = np.inf if self._last_gaps_m is None else float(np.max(self._last_gaps_m - gaps_m)) / dt_s
-        self._last_gaps_m = gaps_m
-        arrived = self.controller.arrived(left, rr) and self.controller.arrived(right, rl)
-        stalled = closing_mps < STALL_FRACTION * self.controller.speed_limit_mps
-        return v_left, v_right, np.array([0.0, 1.0, 0.0]) if arrived or stalled else np.array([1.0, 0.0, 0.0])
