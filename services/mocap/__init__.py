@@ -18,8 +18,8 @@ from typing import Any
 
 import numpy as np
 
-from shared.contract import RobotState
-from shared.mocap import NatNetClient, ObjectObservation
+from shared.contract import HandoverStart, RobotState
+from shared.mocap import ObjectObservation
 
 HELP = "receiver hands: synthetic reactive receiver (default), demo replay or OptiTrack NatNet -> mocap/receiver"
 
@@ -53,35 +53,31 @@ def _config(tree: dict[str, Any], args: argparse.Namespace):
 
 def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
     from services.mocap.sources import build_source
-    from shared.contract import Event, ReceiverHands
-    from shared.episode import EpisodeGate
     from shared.config import section
+    from shared.contract import ReceiverHands
+    from shared.episode import EpisodeGate
     from shared.runtime import ControlConfig, Ticker, service_node
 
     config = _config(tree, args)
     period_s = section(tree, "control", ControlConfig).period_s
-    index = 0
-    source = build_source(config, index)
-    object_detail: dict[str, Any] = {}
+    source = build_source(config)
+    start: HandoverStart | None = None
     observation: ObjectObservation | None = None
     gate = EpisodeGate()
     with service_node("mocap", tree) as node:
         node.subscribe(RobotState)
-        node.subscribe(Event, "handover_start")
+        node.subscribe(HandoverStart)
         publish = node.publisher(ReceiverHands)
         ticker = Ticker(period_s)
         try:
             while not node.stop.is_set():
                 for message in gate.screen(node.messages(until_s=ticker.next_s), node.counters):
                     match message:
-                        case Event(detail=detail):
-                            object_detail = detail or {}
-                            index += 1
-                            if config.source == "synthetic" and config.varied:
-                                source.close()
-                                source = build_source(config, index)
+                        case HandoverStart() as announced:
+                            start = announced
+                            source.on_handover_start(announced)
                         case RobotState() as state:
-                            observation = _observe(state, object_detail)
+                            observation = _observe(state, start)
                 frame = source.next_frame(time.monotonic(), scene=observation)
                 if frame is None or frame.stale:
                     node.counters.add("stale_frames" if frame is not None else "no_frame")
@@ -92,9 +88,8 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
                         object=None if frame.object is None else frame.object.tolist(),
                         phase=None if frame.phase is None else str(frame.phase),
                     ))
-                if isinstance(source, NatNetClient):
-                    for name, value in dataclasses.asdict(source.counters).items():
-                        node.counters.set(f"natnet_{name}", value)
+                for name, value in source.counts().items():
+                    node.counters.set(name, value)
                 if ticker.advance():
                     node.counters.add("overruns")
         finally:
@@ -102,19 +97,23 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
     return 0
 
 
-def _observe(state: RobotState, object_detail: dict[str, Any]) -> ObjectObservation:
+def _observe(state: RobotState, start: HandoverStart | None) -> ObjectObservation:
     """What the synthetic receiver sees of the object: where it is, its size, who holds it.
 
     Sizes come from the simulator's ``event/handover_start``; before the first one
     the robot's hand distance stands in for the width.
     """
-    hand_distance_m = float(np.linalg.norm(np.subtract(state.hands.left, state.hands.right)))
+    if start is None:
+        width_m = float(np.linalg.norm(np.subtract(state.hands.left, state.hands.right)))
+        depth_m, shape = 0.0, None
+    else:
+        width_m, depth_m, shape = start.detail.grip_width_m, start.detail.depth_m, start.detail.shape
     held_by_robot, held_by_receiver = state.held_by_robot, state.held_by_receiver
     return ObjectObservation(
         position=state.object.position,
-        half_width_m=min(float(object_detail.get("grip_width_m", hand_distance_m)) / 2, 1.0),
-        half_depth_m=min(float(object_detail.get("depth_m", 0.0)) / 2, 1.0),
-        rounded=object_detail.get("shape") in ("cylinder", "sphere"),
+        half_width_m=min(width_m / 2, 1.0),
+        half_depth_m=min(depth_m / 2, 1.0),
+        rounded=shape in ("cylinder", "sphere"),
         released=held_by_robot is not None and not any(held_by_robot),
         attached=None if held_by_receiver is None else all(held_by_receiver),
     )

@@ -13,6 +13,7 @@ from shared.mocap import (
     NatNetClientConfig,
     ReactiveReceiver,
     ReceiverParams,
+    ReceiverPerHandover,
     ReplayConfig,
     varied_receiver_params,
 )
@@ -54,18 +55,19 @@ def receiver_params(config: MocapConfig, index: int) -> ReceiverParams:
     return ReceiverParams(seed=config.seed + index, **fixed)
 
 
-def build_source(config: MocapConfig, index: int = 0) -> MocapSource:
-    """A fresh source for handover ``index``."""
+def build_source(config: MocapConfig) -> MocapSource:
+    """The configured source; a varied synthetic receiver is a new person every handover."""
+    if config.source == "synthetic" and config.varied:
+        return ReceiverPerHandover(lambda index: receiver_params(config, index))
     if config.source == "synthetic":
-        return ReactiveReceiver(receiver_params(config, index))
+        return ReactiveReceiver(receiver_params(config, 0))
     if config.source == "replay":
         from shared.data import load_take
 
         demonstrations, _ = load_take(Path(config.demo))
         if not demonstrations:
             raise DatasetError(f"{config.demo} holds no usable handover")
-        chosen = demonstrations[index % len(demonstrations)]
-        return DemonstrationReplay(chosen, ReplayConfig(at_end="loop"))
+        return DemonstrationReplay(demonstrations[0], ReplayConfig(at_end="loop"))
     client = NatNetClient(config.natnet)
     client.connect()
     return client

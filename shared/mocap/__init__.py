@@ -13,6 +13,7 @@ from shared.mocap.natnet import (
 )
 from shared.mocap.natnet_client import NatNetClient, NatNetClientConfig, NatNetCounters, RigidBodyNames
 from shared.mocap.natnet_modeldef import ModelDefinitions, RigidBodyDescription, parse_model_def
+from shared.mocap.per_handover import ReceiverPerHandover
 from shared.mocap.receiver import ReactiveReceiver, ReceiverStatus
 from shared.mocap.receiver_params import GraspPoints, ReceiverParams, ReceiverRanges, varied_receiver_params
 from shared.mocap.replay import DemonstrationLike, DemonstrationReplay, EndBehaviour, ReplayConfig
@@ -39,6 +40,7 @@ __all__ = [
     "Phase",
     "ReactiveReceiver",
     "ReceiverParams",
+    "ReceiverPerHandover",
     "ReceiverRanges",
     "ReceiverStatus",
     "ReplayConfig",

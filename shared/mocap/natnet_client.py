@@ -18,7 +18,7 @@ import logging
 import select
 import socket
 import time
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
@@ -270,6 +270,10 @@ class NatNetClient(MocapSource):
         self._held = result
         self._last_data_s = now_s
         return result
+
+    def counts(self) -> dict[str, int]:
+        """The client's counters as ``natnet_<name>``."""
+        return {f"natnet_{name}": value for name, value in asdict(self.counters).items()}
 
     def close(self) -> None:
         """Close both sockets (the client is not reusable afterwards)."""

@@ -2,7 +2,9 @@
 
 Replay, the synthetic reactive receiver and the live OptiTrack client are
 interchangeable behind :class:`MocapSource`, so the mocap service, offline
-evaluation and tests drive any of them with the same loop.
+evaluation and tests drive any of them with the same loop: the hooks a loop
+needs (a handover began, what to add to the stats) are part of the interface,
+so no loop asks which source it has.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from types import TracebackType
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from shared.contract import HandoverStart
 from shared.errors import ContractError
 
 
@@ -113,6 +116,14 @@ class MocapSource(ABC):
         self, now_s: float, *, scene: ObjectObservation | None = None
     ) -> MocapFrame | None:
         """Return the receiver frame at ``now_s`` [s], or None if there is none."""
+
+    def on_handover_start(self, start: HandoverStart) -> None:
+        """A new handover began (``event/handover_start``); sources that keep something per
+        handover restart it here. Sources that do not ignore it."""
+
+    def counts(self) -> dict[str, int]:
+        """The source's own counters for the service's stats, by full name; none by default."""
+        return {}
 
     def close(self) -> None:
         """Release resources (sockets); the default source holds none."""

@@ -131,6 +131,10 @@ def test_handshake_and_frames_in_robot_frame(motive: FakeMotive) -> None:
             client.next_frame(10.6)
             time.sleep(0.002)
         assert client.counters.malformed == 1
+        counts = client.counts()  # what the mocap service adds to its stats
+        assert counts["natnet_malformed"] == 1 and counts["natnet_untracked"] == 1
+        assert set(counts) == {"natnet_frames", "natnet_untracked", "natnet_malformed", "natnet_other",
+                               "natnet_stale_events"}
         sender.close()
     assert NAT_KEEPALIVE in motive.received
 

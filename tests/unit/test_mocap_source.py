@@ -43,3 +43,38 @@ def test_default_calibration_maps_y_up_to_z_up() -> None:
     np.testing.assert_allclose(calibration.position(np.zeros((2, 3))), [[0, 0, 0.05]] * 2)
     with pytest.raises(ConfigError, match="proper rotation"):
         MotiveToRobot(rotation=np.diag([1.0, 1.0, -1.0]))
+
+
+def _start(index: int):
+    from shared.contract import HandoverStart, HandoverStartDetail
+
+    return HandoverStart(detail=HandoverStartDetail(index=index, object="book", grip_width_m=0.24, shape="box",
+                                                    depth_m=0.17, width_m=0.24, height_m=0.04))
+
+
+def test_a_varied_receiver_is_a_new_person_at_each_handover_start() -> None:
+    from shared.mocap import ReceiverParams, ReceiverPerHandover
+
+    asked: list[int] = []
+
+    def params_for(index: int) -> ReceiverParams:
+        asked.append(index)
+        return ReceiverParams(seed=index, height_m=1.6 + 0.1 * index, arm_span_m=1.6 + 0.1 * index)
+
+    source = ReceiverPerHandover(params_for)
+    first = source.receiver
+    assert source.next_frame(0.0) is not None
+    source.on_handover_start(_start(0))
+    source.on_handover_start(_start(1))
+    assert asked == [0, 1, 2] and source.receiver is not first
+    assert source.receiver.params.height_m == pytest.approx(1.8)
+    assert source.counts() == {}
+
+
+def test_sources_without_per_handover_state_ignore_the_hooks() -> None:
+    from shared.mocap import ReactiveReceiver
+
+    receiver = ReactiveReceiver()
+    before = receiver.params
+    receiver.on_handover_start(_start(0))
+    assert receiver.params is before and receiver.counts() == {}
