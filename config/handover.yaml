@@ -65,7 +65,7 @@ baseline:                # the paper's comparison controller
   speed_limit_mps: 0.5
   standoff_m: 0.15
 
-planning:                # bounds both planners put on the planned hands (shared/learning/planner.py);
+planning:                # bounds both planners put on the planned hands (shared/planning/limits.py);
                          # they also brake before grip's workspace boxes at max_accel_mps2
   plan_lead_m: 0.01      # planned hands stay this close to the measured ones
   max_accel_mps2: 4.0    # largest change of a hand's planned velocity per second (null: none)
