@@ -211,36 +211,37 @@ class HandoverEndDetail(Record):
 
 
 @dataclass(frozen=True, kw_only=True)
-class HandoverStart(Event):
-    """``event/handover_start``: an ``Event`` whose ``detail`` names the object (typed)."""
+class TypedEvent(Event):
+    """An ``Event`` of one kind on its own key (``TOPIC`` ``event/<kind>``) with a typed ``detail``.
+
+    On the wire it is the same map as any event, so readers of ``event/*`` keep working.
+    """
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        kind = self.TOPIC.rsplit("/", 1)[1]
+        if self.kind != kind:
+            raise ContractError(f"{type(self).__name__}: kind must be {kind!r}, got {self.kind!r}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class HandoverStart(TypedEvent):
+    """``event/handover_start``: the object the new handover is about."""
 
     TOPIC: ClassVar[str] = "event/handover_start"
 
     kind: str = spec(Text(), doc="always 'handover_start'", default="handover_start")
     detail: HandoverStartDetail = spec(Nested(HandoverStartDetail), doc="the object handed over")
 
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        _check_kind(self, "handover_start")
-
 
 @dataclass(frozen=True, kw_only=True)
-class HandoverEnd(Event):
-    """``event/handover_end``: an ``Event`` whose ``detail`` says how the handover ended (typed)."""
+class HandoverEnd(TypedEvent):
+    """``event/handover_end``: how the handover ended."""
 
     TOPIC: ClassVar[str] = "event/handover_end"
 
     kind: str = spec(Text(), doc="always 'handover_end'", default="handover_end")
     detail: HandoverEndDetail = spec(Nested(HandoverEndDetail), doc="the outcome and its measures")
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        _check_kind(self, "handover_end")
-
-
-def _check_kind(event: Event, kind: str) -> None:
-    if event.kind != kind:
-        raise ContractError(f"{type(event).__name__}: kind must be {kind!r}, got {event.kind!r}")
 
 
 @dataclass(frozen=True, kw_only=True)
