@@ -20,7 +20,7 @@ from shared.data.demonstration import Demonstration, resample
 from shared.errors import DatasetError
 from shared.learning.metrics import arrival_time_s, dtw_m, mean_squared_jerk, rmse_m
 from shared.learning.model import TrainedModel, load_model
-from shared.learning.planner import BaselinePlanner, HsmmPlanner, Planner, PlannerInput
+from shared.planning import BaselinePlanner, HsmmPlanner, Planner, PlannerInput
 from shared.learning.plots import plot_run
 
 ARRIVAL_TOLERANCE_M = 0.05
@@ -54,7 +54,7 @@ def _mid_transfer_index(demo: Demonstration) -> int:
     return int(idx[len(idx) // 2])
 
 
-def _transfer_point(demo: Demonstration) -> NDArray[np.float64]:
+def transfer_point(demo: Demonstration) -> NDArray[np.float64]:
     i = _mid_transfer_index(demo)
     return 0.5 * (demo.giver_left[i] + demo.giver_right[i])
 
@@ -63,7 +63,7 @@ def _controller_metrics(pos: NDArray[np.float64], demo: Demonstration) -> dict[s
     """One rollout against the human giver. ``transfer_height_error_m``: |z| of the planned
     hand centre minus the human giver's at the middle transfer frame (where both hold)."""
     human = np.hstack([demo.giver_left, demo.giver_right])
-    point = _transfer_point(demo)
+    point = transfer_point(demo)
     centre = 0.5 * (pos[:, :3] + pos[:, 3:])
     t_human = arrival_time_s(0.5 * (human[:, :3] + human[:, 3:]), point, demo.rate_hz, ARRIVAL_TOLERANCE_M)
     t_pred = arrival_time_s(centre, point, demo.rate_hz, ARRIVAL_TOLERANCE_M)

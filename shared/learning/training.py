@@ -24,6 +24,7 @@ from shared.learning.features import (
     transfer_offset,
 )
 from shared.learning.fitting import FitOptions, fit_em, fit_supervised
+from shared.learning.likeness import HumanReference
 from shared.learning.forward import forward
 from shared.learning.model import STATE_NAMES, TrainedModel, save_model
 
@@ -116,6 +117,9 @@ def train(dataset_dir: str | Path, out_path: str | Path, config: TrainConfig | N
     model, diag = fit_model(used, cfg)
     elapsed = time.perf_counter() - started
     card = _card(model, cfg, dataset_dir, used, train_pairs, held_out, summary, diag, elapsed)
+    # every human giver of the dataset, not only the training pair: one pair has one receiver,
+    # and a transfer-height law needs receivers of different heights (docs/learning.md)
+    card["human_reference"] = HumanReference.from_demonstrations(demos).to_dict()
     model = dataclasses.replace(model, card=card)
     out_path = Path(out_path)
     save_model(model, out_path)

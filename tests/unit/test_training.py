@@ -10,8 +10,11 @@ import pytest
 
 from shared.data import load_dataset
 from shared.errors import ModelError
-from shared.learning import HsmmPlanner, PlannerInput, evaluate, evaluate_model, load_model, rollout, train
+from shared.learning import load_model
+from shared.learning.evaluation import evaluate, evaluate_model, rollout
 from shared.learning.model import MODEL_VERSION
+from shared.learning.training import train
+from shared.planning import HsmmPlanner, PlannerInput
 
 DEMOS = Path(__file__).resolve().parents[2] / "data" / "demos"
 
@@ -68,14 +71,14 @@ def test_transfer_coupling_is_what_makes_it_arrive(trained) -> None:  # type: ig
     model = load_model(path)
     demos, _ = load_dataset(DEMOS, pairs=("P09_P10", "P11_P12"))
     from shared.data import resample
-    from shared.learning.evaluation import ARRIVAL_TOLERANCE_M, _transfer_point
+    from shared.learning.evaluation import ARRIVAL_TOLERANCE_M, transfer_point
 
     def arrived(planner: HsmmPlanner) -> float:
         hits = []
         for demo in (resample(d, model.rate_hz) for d in demos):
             pos = rollout(planner, demo).positions
             centre = 0.5 * (pos[:, :3] + pos[:, 3:])
-            hits.append(np.linalg.norm(centre - _transfer_point(demo), axis=1).min() <= ARRIVAL_TOLERANCE_M)
+            hits.append(np.linalg.norm(centre - transfer_point(demo), axis=1).min() <= ARRIVAL_TOLERANCE_M)
         return float(np.mean(hits))
 
     assert arrived(HsmmPlanner(model)) >= 0.9
