@@ -25,11 +25,13 @@ HELP = "receiver hands: synthetic reactive receiver (default), demo replay or Op
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--source", choices=("synthetic", "replay", "natnet"), default=None)
+    parser.add_argument("--source", choices=("synthetic", "replay", "replay-reach", "natnet"), default=None)
     parser.add_argument("--receiver-height", type=float, default=None, metavar="M",
                         help="synthetic receiver's height in metres (default: varied 1.55-1.95)")
     parser.add_argument("--seed", type=int, default=None, help="seed of the varied receivers")
     parser.add_argument("--demo", default=None, metavar="FILE", help="dataset CSV take to replay")
+    parser.add_argument("--receiver-demo", default=None, metavar="FILE",
+                        help="replay this take's receiver reach each handover, then a synthetic receiver takes hold")
     parser.add_argument("--natnet-server", default=None, metavar="ADDR", help="Motive host")
 
 
@@ -39,10 +41,10 @@ def _config(tree: dict[str, Any], args: argparse.Namespace):
 
     config = section(tree, "mocap", MocapConfig)
     flags = {
-        "source": args.source or ("replay" if args.demo else None),
+        "source": args.source or ("replay-reach" if args.receiver_demo else "replay" if args.demo else None),
         "receiver_height_m": args.receiver_height,
         "seed": args.seed,
-        "demo": args.demo,
+        "demo": args.receiver_demo or args.demo,
     }
     config = dataclasses.replace(config, **{k: v for k, v in flags.items() if v is not None})
     if args.natnet_server:
@@ -87,6 +89,7 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
                         right=frame.right.tolist(),
                         object=None if frame.object is None else frame.object.tolist(),
                         phase=None if frame.phase is None else str(frame.phase),
+                        height_m=frame.height_m,
                     ))
                 for name, value in source.counts().items():
                     node.counters.set(name, value)

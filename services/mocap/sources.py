@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from shared.data.demonstration import Demonstration
 from shared.errors import ConfigError, DatasetError
 from shared.mocap import (
     DemonstrationReplay,
@@ -17,8 +18,9 @@ from shared.mocap import (
     ReplayConfig,
     varied_receiver_params,
 )
+from shared.mocap.replay_reach import ReplayThenReceiver, receiver_like
 
-SOURCES = ("synthetic", "replay", "natnet")
+SOURCES = ("synthetic", "replay", "replay-reach", "natnet")
 
 
 @dataclass(frozen=True)
@@ -28,6 +30,9 @@ class MocapConfig:
     synthetic: the reactive receiver; ``varied`` draws a new person per handover
         (seeded), ``receiver_height_m`` fixes the height (arm span = height).
     replay: the receiver of a demonstration file in the dataset's CSV layout, looped.
+    replay-reach: that receiver's reach from every handover start until its hands are at
+        the robot's object, then a synthetic receiver built like it takes hold
+        (``shared.mocap.replay_reach``).
     natnet: a live OptiTrack Motive server (see docs/mocap.md for rigid body names).
     """
 
@@ -41,8 +46,8 @@ class MocapConfig:
     def __post_init__(self) -> None:
         if self.source not in SOURCES:
             raise ConfigError(f"mocap.source={self.source!r}; valid: {', '.join(SOURCES)}")
-        if self.source == "replay" and not self.demo:
-            raise ConfigError("mocap.source=replay needs a demonstration file (--demo FILE)")
+        if self.source in ("replay", "replay-reach") and not self.demo:
+            raise ConfigError(f"mocap.source={self.source} needs a demonstration file (--demo FILE)")
 
 
 def receiver_params(config: MocapConfig, index: int) -> ReceiverParams:
@@ -55,6 +60,16 @@ def receiver_params(config: MocapConfig, index: int) -> ReceiverParams:
     return ReceiverParams(seed=config.seed + index, **fixed)
 
 
+def first_handover(path: str | Path) -> Demonstration:
+    """The first handover of a dataset CSV take (the one replay plays)."""
+    from shared.data import load_take
+
+    demonstrations, _ = load_take(Path(path))
+    if not demonstrations:
+        raise DatasetError(f"{path} holds no usable handover")
+    return demonstrations[0]
+
+
 def build_source(config: MocapConfig) -> MocapSource:
     """The configured source; a varied synthetic receiver is a new person every handover."""
     if config.source == "synthetic" and config.varied:
@@ -62,12 +77,10 @@ def build_source(config: MocapConfig) -> MocapSource:
     if config.source == "synthetic":
         return ReactiveReceiver(receiver_params(config, 0))
     if config.source == "replay":
-        from shared.data import load_take
-
-        demonstrations, _ = load_take(Path(config.demo))
-        if not demonstrations:
-            raise DatasetError(f"{config.demo} holds no usable handover")
-        return DemonstrationReplay(demonstrations[0], ReplayConfig(at_end="loop"))
+        return DemonstrationReplay(first_handover(config.demo), ReplayConfig(at_end="loop"))
+    if config.source == "replay-reach":
+        demonstration = first_handover(config.demo)
+        return ReplayThenReceiver(demonstration, receiver_like(demonstration, seed=config.seed))
     client = NatNetClient(config.natnet)
     client.connect()
     return client

@@ -56,6 +56,8 @@ class HandoverTrack:
     receiver_right: NDArray[np.float64]
     transfer_index: int | None
     release_index: int | None
+    receiver_height_m: float | None = None
+    """The receiver's stature [m] when known: what the human transfer-height law is a function of."""
 
     def __post_init__(self) -> None:
         time_s = np.array(self.time_s, dtype=float)
@@ -83,13 +85,13 @@ class HandoverTrack:
         transfer = np.flatnonzero(demo.phase == 1)
         first, last = (int(transfer[0]), int(transfer[-1])) if transfer.size else (None, None)
         return cls(demo.time_s, demo.giver_left, demo.giver_right, demo.receiver_left, demo.receiver_right,
-                   transfer_index=first, release_index=last)
+                   transfer_index=first, release_index=last, receiver_height_m=demo.receiver_height_m)
 
     @classmethod
     def from_samples(
         cls, time_s: NDArray[np.float64], giver_left: NDArray[np.float64], giver_right: NDArray[np.float64],
         receiver_left: NDArray[np.float64], receiver_right: NDArray[np.float64], *,
-        giver_holds: NDArray[np.bool_], receiver_holds: NDArray[np.bool_],
+        giver_holds: NDArray[np.bool_], receiver_holds: NDArray[np.bool_], receiver_height_m: float | None = None,
     ) -> HandoverTrack:
         """A robot handover from timed state samples (stamps may jitter).
 
@@ -106,7 +108,7 @@ class HandoverTrack:
         took, held = np.flatnonzero(receiver_holds), np.flatnonzero(giver_holds)
         return cls(time_s, giver_left, giver_right, receiver_left, receiver_right,
                    transfer_index=int(took[0]) if took.size else None,
-                   release_index=int(held[-1]) if held.size else None)
+                   release_index=int(held[-1]) if held.size else None, receiver_height_m=receiver_height_m)
 
     @property
     def giver_centre(self) -> NDArray[np.float64]:
@@ -189,22 +191,18 @@ def transfer_height_m(track: HandoverTrack) -> float:
     return float(track.giver_centre[track.transfer_index, 2])
 
 
-def receiver_initial_height_m(track: HandoverTrack) -> float:
-    """Height (z) of the receiver's hand centre at the first sample: what the human
-    transfer-height law is a function of."""
-    return float(track.receiver_centre[0, 2])
-
-
 @dataclass(frozen=True)
 class HumanReference:
     """The human givers of a set of demonstrations, by the definitions above.
 
     ``peak_speed_mps``, ``reach_duration_s``, ``giver_share``: medians over the
-    demonstrations. Transfer height is a law of the receiver's initial hand-centre height
-    z: ``transfer_height_intercept_m + transfer_height_slope * z``, fitted by least squares
-    (``transfer_height_law`` 'least_squares') when the receivers' initial heights span at
-    least ``MIN_HEIGHT_SPAN_M``; otherwise the slope is 0 and the intercept the median
-    transfer height ('median'), since a slope from one receiver height would be noise.
+    demonstrations. Transfer height is a law of the receiver's stature h (the dataset's
+    anthropometrics): ``transfer_height_intercept_m + transfer_height_slope * h``, fitted by
+    least squares (``transfer_height_law`` 'least_squares') when the receivers' statures span
+    at least ``MIN_HEIGHT_SPAN_M``; otherwise (one receiver, or a stature missing) the slope
+    is 0 and the intercept the median transfer height ('median'), since a slope from one
+    receiver would be noise. Stature, not a hand height: in the loop a handover can start
+    while the receiver still carries the previous object, but the person is as tall.
     """
 
     peak_speed_mps: float
@@ -213,7 +211,7 @@ class HumanReference:
     transfer_height_intercept_m: float
     transfer_height_slope: float
     transfer_height_law: str
-    receiver_initial_height_span_m: float
+    receiver_height_span_m: float
     n_demonstrations: int
     pairs: tuple[str, ...]
 
@@ -233,11 +231,11 @@ class HumanReference:
         if unlabelled:
             raise ValueError(f"demonstrations without a transfer phase: {unlabelled}")
         tracks = [HandoverTrack.from_demonstration(d) for d in demos]
-        receiver_z = np.array([receiver_initial_height_m(t) for t in tracks])
+        statures = np.array([math.nan if t.receiver_height_m is None else t.receiver_height_m for t in tracks])
         heights = np.array([transfer_height_m(t) for t in tracks])
-        span_m = float(receiver_z.max() - receiver_z.min())
+        span_m = float(np.ptp(statures)) if np.all(np.isfinite(statures)) else 0.0
         if span_m >= MIN_HEIGHT_SPAN_M:
-            slope, intercept = np.polyfit(receiver_z, heights, 1)
+            slope, intercept = np.polyfit(statures, heights, 1)
             law = "least_squares"
         else:
             slope, intercept, law = 0.0, float(np.median(heights)), "median"
@@ -246,13 +244,16 @@ class HumanReference:
             reach_duration_s=_median([reach_duration_s(t) for t in tracks]),
             giver_share=_median([giver_share(t) for t in tracks]),
             transfer_height_intercept_m=float(intercept), transfer_height_slope=float(slope),
-            transfer_height_law=law, receiver_initial_height_span_m=span_m,
+            transfer_height_law=law, receiver_height_span_m=span_m,
             n_demonstrations=len(demos), pairs=tuple(sorted({d.pair for d in demos})),
         )
 
-    def transfer_height_for(self, receiver_initial_centre_z: float) -> float:
-        """The human givers' transfer height [m] for a receiver whose hands start at this height [m]."""
-        return self.transfer_height_intercept_m + self.transfer_height_slope * float(receiver_initial_centre_z)
+    def transfer_height_for(self, receiver_height_m: float | None) -> float:
+        """The human givers' transfer height [m] for a receiver this tall [m]; without a
+        stature only a 'median' law can say (NaN otherwise)."""
+        if receiver_height_m is None:
+            return self.transfer_height_intercept_m if self.transfer_height_law == "median" else math.nan
+        return self.transfer_height_intercept_m + self.transfer_height_slope * float(receiver_height_m)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready fields (for the model card)."""
@@ -284,12 +285,11 @@ def human_likeness(tracks: list[HandoverTrack], reference: HumanReference) -> di
             rows.append({"index": index, "transferred": False})
             continue
         height_m = transfer_height_m(track)
-        receiver_z = receiver_initial_height_m(track)
-        reference_m = reference.transfer_height_for(receiver_z)
+        reference_m = reference.transfer_height_for(track.receiver_height_m)
         rows.append({
             "index": index, "transferred": True, "peak_speed_mps": peak_speed_mps(track),
             "reach_duration_s": reach_duration_s(track), "giver_share": giver_share(track),
-            "transfer_height_m": height_m, "receiver_initial_height_m": receiver_z,
+            "transfer_height_m": height_m, "receiver_height_m": track.receiver_height_m,
             "transfer_height_human_m": reference_m, "transfer_height_error_m": height_m - reference_m,
         })
     done = [r for r in rows if r["transferred"]]

@@ -124,7 +124,7 @@ class ReactiveReceiver(MocapSource):
             target = goal[k] if now_s >= self._start_s[k] else self._hold[k]
             hand.step(target, self._end_s[k] - now_s, dt_s)
         left, right = (hand.position for hand in self._hands)
-        return MocapFrame(time_s=now_s, left=left, right=right, phase=self._phase)
+        return MocapFrame(time_s=now_s, left=left, right=right, phase=self._phase, height_m=self.params.height_m)
 
     def continue_reach(self, now_s: float, hands: NDArray[np.float64], velocities: NDArray[np.float64],
                        scene: ObjectObservation) -> None:

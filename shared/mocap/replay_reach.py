@@ -15,12 +15,30 @@ import numpy as np
 
 from shared.contract import HandoverStart
 from shared.mocap.receiver import ReactiveReceiver
+from shared.mocap.receiver_body import REST_HEIGHT_RATIO
 from shared.mocap.receiver_params import ReceiverParams
 from shared.mocap.replay import DemonstrationLike, DemonstrationReplay
 from shared.mocap.source import MocapFrame, MocapSource, ObjectObservation, Phase
 
 HANDOFF_DISTANCE_M = 0.05
 """Replayed hands this close to their grasp points hand over to the synthetic receiver."""
+REST_BEHIND_SHOULDERS_M = 0.08
+"""How far in front of the shoulder line the synthetic body rests its hands (receiver_body)."""
+
+
+def receiver_like(demonstration: DemonstrationLike, **fixed: object) -> ReceiverParams:
+    """A synthetic receiver built like the recorded one: standing where its hands start
+    (resting in front of the shoulders) and as tall as measured (the dataset's
+    anthropometrics, else as their resting height implies), so the body that finishes the
+    reach has the recorded person's reach."""
+    left, right = (np.nanmedian(np.asarray(hand, dtype=float)[:12], axis=0)
+                   for hand in (demonstration.receiver_left, demonstration.receiver_right))
+    centre = 0.5 * (left + right)
+    measured_m = getattr(demonstration, "receiver_height_m", None)
+    height_m = float(np.clip(measured_m if measured_m else centre[2] / REST_HEIGHT_RATIO, 1.3, 2.2))
+    return ReceiverParams(**{"height_m": height_m, "arm_span_m": height_m,
+                             "standing_distance_m": float(np.clip(centre[0] + REST_BEHIND_SHOULDERS_M, 0.5, 2.0)),
+                             "lateral_offset_m": float(np.clip(centre[1], -0.5, 0.5)), **fixed})
 
 
 class ReplayThenReceiver(MocapSource):
@@ -55,7 +73,8 @@ class ReplayThenReceiver(MocapSource):
             frame = self._replay.next_frame(now_s)
             if frame is not None and not self._should_hand_off(frame, scene):
                 self._last = frame
-                return MocapFrame(time_s=now_s, left=frame.left, right=frame.right, phase=frame.phase)
+                return MocapFrame(time_s=now_s, left=frame.left, right=frame.right, phase=frame.phase,
+                                  height_m=self._params.height_m)
             if self._last is None or scene is None:
                 return self._last
             self._hand_off(now_s, self._last, frame, scene)

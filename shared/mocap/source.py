@@ -49,7 +49,8 @@ class MocapFrame:
 
     ``time_s`` is on the caller's clock (the ``now_s`` passed to ``next_frame``),
     so every source stamps frames the same way. ``stale`` marks a frame that
-    repeats the last good positions because tracking was lost.
+    repeats the last good positions because tracking was lost. ``height_m``: the
+    person's stature when the source knows it (a synthetic person, a measured one).
     """
 
     time_s: float
@@ -58,6 +59,7 @@ class MocapFrame:
     object: NDArray[np.float64] | None = None
     phase: Phase | None = None
     stale: bool = False
+    height_m: float | None = None
 
     def __post_init__(self) -> None:
         if not math.isfinite(self.time_s):

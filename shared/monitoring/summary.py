@@ -7,7 +7,10 @@ from typing import Any
 import numpy as np
 
 from shared.contract import GripPlan, HandoverEnd
+from shared.data.demonstration import Demonstration
+from shared.learning.likeness import HumanReference, human_likeness, path_metrics
 from shared.monitoring.monitor import Trace
+from shared.monitoring.tracks import handover_tracks
 
 MM_PER_M = 1000.0
 MS_PER_S = 1000.0
@@ -22,8 +25,15 @@ def _stats(values: list[float], scale: float, names: tuple[str, ...]) -> dict[st
     return {name: round(float(pick[name](array)), 4) for name in names}
 
 
-def summarize(trace: Trace, *, requested: int, controller: str, recording: str | None) -> dict[str, Any]:
-    """The fields of DESIGN.md's ``demo`` JSON, and per-handover and per-service detail."""
+def summarize(trace: Trace, *, requested: int, controller: str, recording: str | None,
+              reference: HumanReference | None = None, replayed: Demonstration | None = None,
+              replayed_offline_rmse_m: float | None = None) -> dict[str, Any]:
+    """The fields of DESIGN.md's ``demo`` JSON, and per-handover and per-service detail.
+
+    With the human ``reference`` (the model card's) it adds ``human_likeness``; with the
+    ``replayed`` demonstration whose receiver the cell played, ``replay``: the robot's
+    physical hand path against that take's human giver, beside the offline ``eval`` RMSE
+    of the same take (``replayed_offline_rmse_m``) when given."""
     ends = [s.message.detail.to_wire() for s in trace.of(HandoverEnd)][:requested]
     hold_max_m = [float(d["robot_hold_width_error_max_m"]) for d in ends]
     hold_mean_m = [float(d["robot_hold_width_error_mean_m"]) for d in ends]
@@ -46,4 +56,26 @@ def summarize(trace: Trace, *, requested: int, controller: str, recording: str |
         "per_handover": ends,
         "per_service": dict(sorted(trace.stats.items())),
         "undecodable_messages": trace.undecodable,
+        **_human_comparison(trace, requested, reference, replayed, replayed_offline_rmse_m),
     }
+
+
+def _human_comparison(trace: Trace, requested: int, reference: HumanReference | None,
+                      replayed: Demonstration | None, offline_rmse_m: float | None) -> dict[str, Any]:
+    tracks = handover_tracks(trace)[:requested]
+    out: dict[str, Any] = {}
+    if reference is not None:
+        out["human_likeness"] = human_likeness(tracks, reference)
+    if replayed is not None:
+        rows = [path_metrics(track, replayed) for track in tracks]
+        rmse = [r["path_rmse_m"] for r in rows]
+        arrival = [r["arrival_time_error_s"] for r in rows if r["arrival_time_error_s"] is not None]
+        out["replay"] = {
+            "demonstration": replayed.name,
+            "path_rmse_m": round(float(np.median(rmse)), 4) if rmse else None,
+            "path_dtw_m": round(float(np.median([r["path_dtw_m"] for r in rows])), 4) if rows else None,
+            "arrival_time_error_s": round(float(np.median(arrival)), 4) if arrival else None,
+            "offline_rmse_m": None if offline_rmse_m is None else round(offline_rmse_m, 4),
+            "per_handover": rows,
+        }
+    return out

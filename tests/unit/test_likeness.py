@@ -22,7 +22,6 @@ from shared.learning.likeness import (
     path_metrics,
     peak_speed_mps,
     reach_duration_s,
-    receiver_initial_height_m,
     transfer_height_m,
 )
 
@@ -31,6 +30,7 @@ START_S = 0.2
 HOLD_S = 0.4
 DIRECTION = np.array([0.8, 0.0, 0.6])  # unit vector in the x-z plane: forward and up
 HALF_WIDTH = np.array([0.0, 0.15, 0.0])
+STATURE_PER_HAND_HEIGHT = 2.0  # the planted receivers are twice as tall as their hands start
 
 
 def _min_jerk(s: np.ndarray) -> np.ndarray:
@@ -60,6 +60,7 @@ def _robot_track(time_s: np.ndarray, *, reach_s: float = 1.0, transfers: bool = 
     return HandoverTrack.from_samples(
         time_s, **_hands(rel_s, reach_s=reach_s, **{"reach_m": 0.4, **kw}),
         giver_holds=rel_s <= end_s + HOLD_S, receiver_holds=(rel_s >= end_s - 1e-9) & transfers,
+        receiver_height_m=STATURE_PER_HAND_HEIGHT * kw.get("receiver_z_m", 0.8),
     )
 
 
@@ -82,6 +83,7 @@ def _demo(name: str, *, reach_m: float = 0.4, reach_s: float = 1.0, receiver_z_m
     phase = np.where(time_s < end_s - 1e-9, 0, np.where(time_s <= end_s + HOLD_S, 1, 2))
     hands = _hands(time_s, reach_m=reach_m, reach_s=reach_s, receiver_z_m=receiver_z_m, giver_z_m=giver_z_m)
     return Demonstration(name, pair[0], pair[1], "pot", time_s, object=hands["giver_left"], phase=phase,
+                         receiver_height_m=STATURE_PER_HAND_HEIGHT * receiver_z_m,
                          rate_hz=RATE_HZ, **hands)
 
 
@@ -96,7 +98,7 @@ def test_reach_duration_share_and_height_are_the_planted_ones() -> None:
     assert reach_duration_s(track) == pytest.approx(START_S + 1.0, abs=1.0 / RATE_HZ)
     assert giver_share(track) == pytest.approx(0.4 / (0.4 + 0.3), abs=1e-9)
     assert transfer_height_m(track) == pytest.approx(0.9 + 0.4 * DIRECTION[2], abs=1e-9)
-    assert receiver_initial_height_m(track) == pytest.approx(0.8)
+    assert track.receiver_height_m == pytest.approx(1.6)
 
 
 def test_speed_after_release_does_not_count() -> None:
@@ -154,15 +156,16 @@ def test_track_rejects_bad_samples() -> None:
 
 def test_reference_recovers_a_planted_height_law_and_the_medians() -> None:
     receiver_z = np.linspace(0.70, 0.95, 6)
-    # Transfer height 0.3 + 0.8 z: the giver starts at 0.3 + 0.8 z - 0.4 * 0.6 and rises 0.24 m.
+    # Transfer height 0.3 + 0.8 z = 0.3 + 0.4 h for statures h = 2 z: the giver starts at
+    # 0.3 + 0.8 z - 0.4 * 0.6 and rises 0.24 m.
     demos = [_demo(f"d#{i}", receiver_z_m=z, giver_z_m=0.3 + 0.8 * z - 0.4 * DIRECTION[2], reach_s=s,
                    pair=("P01", "P02") if i < 3 else ("P03", "P04"))
              for i, (z, s) in enumerate(zip(receiver_z, [0.9, 1.0, 1.1, 1.0, 1.2, 0.8]))]
     ref = HumanReference.from_demonstrations(demos)
     assert ref.transfer_height_law == "least_squares"
-    assert ref.transfer_height_slope == pytest.approx(0.8, abs=1e-9)
+    assert ref.transfer_height_slope == pytest.approx(0.4, abs=1e-9)
     assert ref.transfer_height_intercept_m == pytest.approx(0.3, abs=1e-9)
-    assert ref.transfer_height_for(0.9) == pytest.approx(0.3 + 0.8 * 0.9, abs=1e-9)
+    assert ref.transfer_height_for(1.8) == pytest.approx(0.3 + 0.8 * 0.9, abs=1e-9)
     assert ref.reach_duration_s == pytest.approx(START_S + 1.0, abs=1.0 / RATE_HZ)
     assert ref.peak_speed_mps == pytest.approx(1.875 * 0.4 / 1.0, rel=0.02)
     assert ref.giver_share == pytest.approx(0.4 / 0.7, abs=1e-9)
@@ -174,7 +177,7 @@ def test_one_receiver_height_gives_a_flat_law_at_the_median() -> None:
     ref = HumanReference.from_demonstrations(demos)
     assert (ref.transfer_height_law, ref.transfer_height_slope) == ("median", 0.0)
     assert ref.transfer_height_intercept_m == pytest.approx(0.8 + 0.4 * DIRECTION[2], abs=1e-9)
-    assert ref.receiver_initial_height_span_m == pytest.approx(0.02)
+    assert ref.receiver_height_span_m == pytest.approx(0.04)
 
 
 def test_reference_refuses_what_it_cannot_measure() -> None:
@@ -197,7 +200,7 @@ def test_reference_round_trips_through_json() -> None:
 def test_likeness_compares_robot_with_the_reference() -> None:
     ref = HumanReference.from_demonstrations([_demo("d#1", receiver_z_m=0.7), _demo("d#2", receiver_z_m=0.9)])
     # The robot reaches twice as far in 1.5 s, 5 cm above the human law for its receiver.
-    giver_z = ref.transfer_height_for(0.8) + 0.05 - 0.8 * DIRECTION[2]
+    giver_z = ref.transfer_height_for(1.6) + 0.05 - 0.8 * DIRECTION[2]
     robot = [_robot_track(_jittered(3.5, seed=s), reach_m=0.8, reach_s=1.5, receiver_z_m=0.8, giver_z_m=giver_z)
              for s in range(3)]
     out = human_likeness(robot, ref)

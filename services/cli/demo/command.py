@@ -28,13 +28,16 @@ def add_command(subparsers: argparse._SubParsersAction) -> None:
     demo.add_argument("--receiver-height", type=float, default=None, metavar="M",
                       help="receiver height in metres (default: a varied person each handover)")
     demo.add_argument("--seed", type=int, default=0, help="seed of the varied receivers")
+    demo.add_argument("--receiver-demo", type=Path, default=None, metavar="FILE",
+                      help="a dataset CSV take: its receiver reaches each handover until contact, then the "
+                           "synthetic receiver takes hold; the summary compares the robot with that take's giver")
     demo.add_argument("--objects", default=None, help="comma-separated objects (default: episode.objects)")
     demo.add_argument("--record", type=Path, default=None, metavar="FILE", help="also write an MCAP recording")
     demo.add_argument("--video", action="store_true", help="also render <run folder>/handover.gif (offscreen)")
     demo.add_argument("--out", type=Path, default=None, help="run folder (default: runs/demo-<time>)")
     demo.add_argument("--config", type=Path, default=None, help="configuration file for every service")
     demo.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                      help="override one entry for every service, e.g. --set sim.velocity_feedforward=true")
+                      help="override one entry for every service, e.g. --set hsmm.transfer_coupling_s=0.3")
     demo.add_argument("--json", action="store_true", help="print only the JSON summary on stdout")
     demo.set_defaults(handler=demo_command)
 
@@ -64,6 +67,9 @@ def demo_command(args: argparse.Namespace) -> int:
     mocap_args = ["--seed", str(args.seed)]
     if args.receiver_height is not None:
         mocap_args += ["--receiver-height", str(args.receiver_height)]
+    if args.receiver_demo is not None:
+        mocap_args += ["--receiver-demo", str(args.receiver_demo)]
+    comparison = human_comparison(tree, args.controller, args.receiver_demo)
     progress = _progress(args.handovers)
     monitor = session = None
     try:
@@ -101,7 +107,7 @@ def demo_command(args: argparse.Namespace) -> int:
             session.close()
         progress.close()
     summary = summarize(monitor.trace, requested=args.handovers, controller=args.controller,
-                        recording=str(args.record) if args.record else None)
+                        recording=str(args.record) if args.record else None, **comparison)
     report = write_report(monitor.trace, out / "report.png",
                           title=f"{args.handovers} handovers, {args.controller} controller")
     summary.update(report=str(report) if report else None, run_folder=str(out), exit_codes=exit_codes,
@@ -112,6 +118,29 @@ def demo_command(args: argparse.Namespace) -> int:
     else:
         _print_table(summary)
     return 0
+
+
+def human_comparison(tree: dict, controller: str, receiver_demo: Path | None) -> dict:
+    """What the summary compares the robot with: the human reference in the model card of
+    ``hsmm.model`` (for either controller: it describes the human givers, not the model) and,
+    with ``receiver_demo``, that take plus the offline ``eval`` RMSE of the controller on it."""
+    from shared.config import REPO_ROOT, section
+    from shared.learning import load_model
+    from shared.learning.likeness import HumanReference
+    from services.hsmm import HsmmServiceConfig
+    from services.mocap.sources import first_handover
+
+    path = Path(section(tree, "hsmm", HsmmServiceConfig).model)
+    model = load_model(path if path.is_absolute() else REPO_ROOT / path)
+    card = model.card.get("human_reference")
+    comparison: dict = {"reference": None if card is None else HumanReference.from_dict(card)}
+    if receiver_demo is not None:
+        from shared.learning.evaluation import evaluate_model
+
+        replayed = first_handover(receiver_demo)
+        comparison["replayed"] = replayed
+        comparison["replayed_offline_rmse_m"] = float(evaluate_model(model, [replayed])[controller]["rmse_m"])
+    return comparison
 
 
 def _interrupt(signum: int, frame: object) -> None:
@@ -131,6 +160,15 @@ def _print_table(summary: dict) -> None:
     for row in summary["per_handover"]:
         print(f"{row['index']:>3} {row['object']:<10} {row['outcome']:<10} {row['duration_s']:>12.2f}"
               f" {row['robot_hold_width_error_max_m'] * 1000:>24.3f} {row['hand_speed_max_mps']:>22.2f}")
+    likeness = summary.get("human_likeness")
+    if likeness and likeness["n_handovers"]:
+        print(f"\nlike a human giver: peak speed x{likeness['peak_speed_ratio']:.2f}, reach duration "
+              f"x{likeness['reach_duration_ratio']:.2f}, giver share {likeness['giver_share']:.2f} "
+              f"(human {likeness['giver_share_human']:.2f}), transfer height {likeness['transfer_height_error_m']:+.3f} m")
+    replay = summary.get("replay")
+    if replay and replay["path_rmse_m"] is not None:
+        print(f"against {replay['demonstration']}'s giver: path RMSE {replay['path_rmse_m']:.3f} m "
+              f"(offline eval {replay['offline_rmse_m']:.3f} m), DTW {replay['path_dtw_m']:.3f} m")
     latency = summary["latency_ms"]
     print(f"\n{summary['succeeded']}/{summary['handovers']} succeeded, {summary['dropped']} dropped "
           f"({summary['controller']}); end-to-end latency p50 {latency['p50']} ms, p99 {latency['p99']} ms")

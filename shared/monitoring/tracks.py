@@ -1,0 +1,63 @@
+"""Per-handover tracks of the robot's physical hands, cut from what the monitor saw.
+
+The human-likeness measures (:mod:`shared.learning.likeness`) compare the robot with the
+human givers on the robot's *measured* hands: ``robot/state`` between a handover's
+``event/handover_start`` and ``event/handover_end`` (by their stamps, on the simulator's
+clock, the same clock that stamps the states), with the receiver's hands from
+``mocap/receiver`` interpolated at the states' stamps (and its stature, when the source
+sends it). The giver holds while any gripper
+holds the object; the receiver holds once both of its hands do.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from shared.contract import HandoverEnd, HandoverStart, ReceiverHands, RobotState
+from shared.learning.likeness import HandoverTrack
+from shared.monitoring.monitor import Trace
+
+MIN_SAMPLES = 12
+"""A handover with fewer robot states than this (0.1 s at 120 Hz) yields no track."""
+
+
+def handover_tracks(trace: Trace) -> list[HandoverTrack]:
+    """One track per ended handover, in order; a handover seen in fewer than
+    ``MIN_SAMPLES`` robot states (or two receiver frames) is left out."""
+    starts = sorted(s.message.stamp for s in trace.of(HandoverStart))
+    ends = sorted(s.message.stamp for s in trace.of(HandoverEnd))
+    states = sorted((s.message for s in trace.of(RobotState)), key=lambda m: m.stamp)
+    frames = sorted((s.message for s in trace.of(ReceiverHands)), key=lambda m: m.stamp)
+    state_s = np.array([m.stamp for m in states])
+    frame_s = np.array([m.stamp for m in frames])
+    tracks: list[HandoverTrack] = []
+    for end_s in ends:
+        start_s = max((s for s in starts if s <= end_s), default=None)
+        if start_s is None:
+            continue
+        chosen = [states[i] for i in np.flatnonzero((state_s >= start_s) & (state_s <= end_s))]
+        window = (frame_s >= start_s - 0.5) & (frame_s <= end_s)
+        if len(chosen) >= MIN_SAMPLES and np.count_nonzero(window) >= 2:
+            tracks.append(_track(chosen, [frames[i] for i in np.flatnonzero(window)]))
+    return tracks
+
+
+def _track(states: list[RobotState], frames: list[ReceiverHands]) -> HandoverTrack:
+    time_s = np.array([m.stamp for m in states])
+    frame_s = np.array([m.stamp for m in frames])
+
+    def receiver(side: str) -> np.ndarray:
+        values = np.array([getattr(f, side) for f in frames])
+        return np.stack([np.interp(time_s, frame_s, values[:, axis]) for axis in range(3)], axis=1)
+
+    statures = [f.height_m for f in frames if f.height_m is not None]
+    return HandoverTrack.from_samples(
+        time_s,
+        np.array([m.hands.left for m in states]),
+        np.array([m.hands.right for m in states]),
+        receiver("left"),
+        receiver("right"),
+        giver_holds=np.array([m.held_by_robot is None or any(m.held_by_robot) for m in states]),
+        receiver_holds=np.array([m.held_by_receiver is not None and all(m.held_by_receiver) for m in states]),
+        receiver_height_m=float(np.median(statures)) if statures else None,
+    )
