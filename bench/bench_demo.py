@@ -1,10 +1,11 @@
-"""The demo end to end: success rate, grip width, hand speed and latency, HSMM vs baseline.
+"""The demo end to end: how human-like, how safe and how fast, HSMM and baseline side by side.
 
-Runs ``handover demo`` for each controller on the same seeded, varied receivers,
-one after the other on this machine, with the simulated servos as they are by
-default (PD on each command) and with velocity feed-forward
-(``sim.velocity_feedforward``), and writes bench/results/demo.json.
-Usage: python bench/bench_demo.py [--handovers 20]
+Runs ``handover demo`` for each controller on the same seeded, varied receivers (1.55-1.95 m),
+one after the other on this machine, and then ``handover demo --receiver-demo`` once per
+held-out take of the shipped demonstrations (a recorded person reaches, the synthetic
+receiver takes hold): the robot's physical hand path against that take's human giver,
+beside the offline ``eval`` RMSE of the same take. Writes bench/results/demo.json.
+Usage: python bench/bench_demo.py [--handovers 20] [--skip-replay]
 """
 
 from __future__ import annotations
@@ -15,24 +16,30 @@ import subprocess
 import sys
 import tempfile
 import time
+from pathlib import Path
+
 from common import write_results
 
-SERVO_MODES = {"pd": [], "feedforward": ["--set", "sim.velocity_feedforward=true"]}
+REPO = Path(__file__).resolve().parents[1]
+HELD_OUT_PAIRS = ("P09_P10", "P11_P12")
+LIKENESS_KEYS = ("peak_speed_ratio", "reach_duration_ratio", "giver_share", "giver_share_human",
+                 "transfer_height_error_m", "transfer_height_abs_error_m", "peak_speed_mps", "reach_duration_s")
 
 
-def run_demo(controller: str, handovers: int, seed: int, extra: list[str]) -> dict:
+def run_demo(controller: str, handovers: int, seed: int, extra: tuple[str, ...] = ()) -> dict:
     with tempfile.TemporaryDirectory() as out:
         started = time.perf_counter()
         result = subprocess.run(
             [sys.executable, "-m", "services.cli", "demo", "--handovers", str(handovers), "--controller",
              controller, "--seed", str(seed), "--out", out, "--json", *extra],
-            capture_output=True, text=True, check=False,
+            capture_output=True, text=True, check=False, cwd=REPO,
         )
         wall_s = time.perf_counter() - started
     if result.returncode != 0:
-        raise SystemExit(f"demo with {controller} failed:\n{result.stderr[-2000:]}")
+        raise SystemExit(f"demo with {controller} {' '.join(extra)} failed:\n{result.stderr[-2000:]}")
     summary = json.loads(result.stdout)
     durations = [row["duration_s"] for row in summary["per_handover"]]
+    likeness = summary.get("human_likeness") or {}
     return {
         "handovers": summary["handovers"],
         "succeeded": summary["succeeded"],
@@ -42,24 +49,43 @@ def run_demo(controller: str, handovers: int, seed: int, extra: list[str]) -> di
         "latency_ms": summary["latency_ms"],
         "grip_width_err_mm": summary["grip_width_err_mm"],
         "hand_speed_max_mps": summary["hand_speed_max_mps"],
+        "human_likeness": {key: likeness.get(key) for key in LIKENESS_KEYS},
         "handover_duration_s": {"mean": sum(durations) / len(durations), "max": max(durations)},
+        "replay": {key: value for key, value in (summary.get("replay") or {}).items() if key != "per_handover"},
         "wall_time_s": round(wall_s, 1),
     }
+
+
+def held_out_takes() -> list[Path]:
+    return sorted(p for pair in HELD_OUT_PAIRS for p in (REPO / "data" / "demos" / pair).rglob("*_double_*.csv*"))
+
+
+def replay_takes() -> dict:
+    """Each held-out take's receiver against the HSMM: path RMSE / offline RMSE per take."""
+    rows = {}
+    for take in held_out_takes():
+        run = run_demo("hsmm", 1, 0, ("--receiver-demo", str(take)))
+        replay = run["replay"]
+        rows[take.name] = {**replay, "succeeded": run["succeeded"],
+                           "rmse_ratio": replay["path_rmse_m"] / replay["offline_rmse_m"]}
+    ratios = [row["rmse_ratio"] for row in rows.values()]
+    return {"takes": rows, "rmse_ratio_max": max(ratios), "rmse_ratio_median": sorted(ratios)[len(ratios) // 2],
+            "within_1_5x": sum(r <= 1.5 for r in ratios), "n_takes": len(ratios)}
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--handovers", type=int, default=20)
     parser.add_argument("--seed", type=int, default=7)
+    parser.add_argument("--skip-replay", action="store_true", help="only the varied receivers")
     args = parser.parse_args()
-    results = {
+    results: dict = {
         "handovers_per_controller": args.handovers,
         "seed": args.seed,
-        "servo_modes": {
-            mode: {c: run_demo(c, args.handovers, args.seed, extra) for c in ("hsmm", "baseline")}
-            for mode, extra in SERVO_MODES.items()
-        },
+        "controllers": {c: run_demo(c, args.handovers, args.seed) for c in ("hsmm", "baseline")},
     }
+    if not args.skip_replay:
+        results["replay_held_out"] = replay_takes()
     write_results("demo", results)
     print(json.dumps(results, indent=2))
 
