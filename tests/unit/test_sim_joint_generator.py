@@ -1,0 +1,197 @@
+"""The arms' joint generator: whatever the command stream does, the 1 kHz reference stays
+within Franka's limits, follows a ramp without lag and comes to rest at the last command.
+
+Limits are checked on the generator's sampled output itself: finite differences of the
+positions at 1 kHz (each a weighted mean of the true derivative, so bounded by the same
+limit), not the velocities it reports.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from shared.errors import ConfigError
+from shared.robot import MountConfig, arm_joint_limits, bimanual_urdf
+from shared.robot.franka_limits import PANDA, FrankaLimits, for_model
+from shared.sim.joint_generator import EXTRAPOLATION_PERIODS, JointGenerator
+
+CYCLE_S = 0.001
+PERIOD_S = 0.02  # 50 Hz commands (control.rate_hz today); 120 Hz below where it matters
+Q0 = np.tile([0.0, -0.3, 0.0, -1.8, 0.0, 1.5, 0.8], 2)
+MOVING = [0, 1, 3, 7, 8, 10]  # shoulder and elbow joints of both arms
+LOWER, UPPER = (np.tile(v, 2) for v in (PANDA.lower_rad, PANDA.upper_rad))
+LIMITS = {
+    "velocity": np.tile(PANDA.velocity_rad_s, 2),
+    "acceleration": np.tile(PANDA.acceleration_rad_s2, 2),
+    "jerk": np.tile(PANDA.jerk_rad_s3, 2),
+}
+
+Commands = Callable[[int], list[np.ndarray]]
+"""For a cycle, the commands that arrive just before it (usually none)."""
+
+
+def _run(commands: Commands, cycles: int, *, period_s: float = PERIOD_S) -> np.ndarray:
+    """Positions (cycles + 1, 14) of a generator fed ``commands``, the start included."""
+    generator = JointGenerator(Q0, limits=PANDA, cycle_s=CYCLE_S, command_period_s=period_s)
+    positions = [generator.sample.position_rad]
+    for cycle in range(cycles):
+        for q in commands(cycle):
+            generator.command(q)
+        positions.append(generator.update().position_rad)
+    return np.array(positions)
+
+
+def _assert_within_limits(positions: np.ndarray) -> None:
+    assert np.all(positions >= LOWER - 1e-9) and np.all(positions <= UPPER + 1e-9)
+    for order, name in enumerate(("velocity", "acceleration", "jerk"), start=1):
+        derivative = np.diff(positions, n=order, axis=0) / CYCLE_S**order
+        worst = float(np.max(np.abs(derivative) / LIMITS[name]))
+        assert worst <= 1.0 + 1e-6, f"{name} at {worst:.4f} x its limit"
+
+
+def _ramp(velocity_rad_s: float, *, period_s: float = PERIOD_S, until_s: float = 1.0,
+          drop: Callable[[int], bool] = lambda k: False, late: Callable[[int], bool] = lambda k: False
+          ) -> tuple[Commands, np.ndarray]:
+    """Commands on a ramp of ``velocity_rad_s`` in the MOVING joints, one per period (on the
+    cycle grid, as the sim delivers them) up to ``until_s``; command k is left out when
+    ``drop(k)``, held back to arrive with the next when ``late(k)``. Also the direction."""
+    direction = np.zeros(14)
+    direction[MOVING] = 1.0
+    per_cycle: dict[int, list[np.ndarray]] = {}
+    waiting: list[np.ndarray] = []
+    for k in range(1, round(until_s / period_s) + 1):
+        q = Q0 + direction * velocity_rad_s * k * period_s
+        if drop(k):
+            continue
+        waiting.append(q)
+        if not late(k):
+            per_cycle[round(k * period_s / CYCLE_S)] = waiting
+            waiting = []
+    return (lambda cycle: per_cycle.get(cycle, [])), direction
+
+
+def test_panda_limits_are_franka_s_and_agree_with_the_urdf() -> None:
+    assert for_model("Panda") is PANDA
+    assert PANDA.velocity_rad_s == (2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61)
+    assert PANDA.acceleration_rad_s2 == (15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0)
+    assert PANDA.jerk_rad_s3 == (7500.0, 3750.0, 5000.0, 6250.0, 7500.0, 10000.0, 10000.0)
+    urdf = arm_joint_limits(bimanual_urdf(MountConfig()), MountConfig())  # the modelled arm
+    np.testing.assert_allclose(urdf.lower, LOWER)
+    np.testing.assert_allclose(urdf.upper, UPPER)
+    np.testing.assert_allclose(urdf.velocity, LIMITS["velocity"])
+    with pytest.raises(ConfigError, match="valid: panda"):
+        for_model("ur5")
+    with pytest.raises(ConfigError, match="jerk"):
+        FrankaLimits("bad", PANDA.lower_rad, PANDA.upper_rad, PANDA.velocity_rad_s,
+                     PANDA.acceleration_rad_s2, (0.0,) * 7)
+
+
+def test_a_step_is_reached_together_on_a_straight_joint_line() -> None:
+    step = Q0.copy()
+    step[MOVING] += [0.3, -0.2, 0.5, -0.1, 0.25, 0.4]
+    positions = _run(lambda cycle: [step] if cycle == 0 else [], 1500)
+    _assert_within_limits(positions)
+    np.testing.assert_allclose(positions[-1], step, atol=1e-9)
+    # phase-synchronised: every joint is the same fraction of its way at every cycle
+    fraction = (positions - Q0)[:, MOVING] / (step - Q0)[MOVING]
+    assert np.max(np.ptp(fraction, axis=1)) < 1e-6
+    arrived = [int(np.argmax(np.abs(positions[:, j] - step[j]) < 1e-9)) for j in MOVING]
+    assert max(arrived) - min(arrived) <= 1
+
+
+def test_a_ramp_is_followed_without_lag() -> None:
+    commands, direction = _ramp(0.4, until_s=1.0)
+    positions = _run(commands, 1000)
+    _assert_within_limits(positions)
+    ramp = Q0 + np.outer(np.arange(1001) * CYCLE_S, direction * 0.4)
+    settled = slice(300, 1001)  # after the start from rest
+    assert np.max(np.abs(positions[settled] - ramp[settled])) < 1e-6
+
+
+@pytest.mark.parametrize("period_s", [PERIOD_S, 1 / 120])
+@pytest.mark.parametrize("fault", ["late", "missing"])
+def test_a_late_or_missing_command_is_neither_a_stop_nor_a_burst(period_s: float, fault: str) -> None:
+    every_fifth = {"drop": lambda k: k % 5 == 0} if fault == "missing" else {"late": lambda k: k % 5 == 0}
+    commands, _ = _ramp(0.4, period_s=period_s, until_s=1.0, **every_fifth)
+    positions = _run(commands, 1000, period_s=period_s)
+    _assert_within_limits(positions)
+    speed = np.diff(positions[300:950, MOVING], axis=0) / CYCLE_S
+    assert np.min(speed) > 0.5 * 0.4  # slows while the command is overdue, never stops
+    assert np.max(speed) < 1.5 * 0.4  # catches up within half the stream's speed again
+
+
+def test_when_commands_stop_the_arm_comes_to_rest_at_the_last_one() -> None:
+    speed = 0.4
+    commands, direction = _ramp(speed, until_s=0.5)
+    positions = _run(commands, 1000)
+    _assert_within_limits(positions)
+    last = Q0 + direction * speed * 0.5
+    np.testing.assert_allclose(positions[-300:], np.tile(last, (300, 1)), atol=1e-9)  # still, there
+    # it ran on no further than the extrapolation plus a jerk-limited stop
+    a, j = LIMITS["acceleration"][MOVING], LIMITS["jerk"][MOVING]
+    reach = speed * EXTRAPOLATION_PERIODS * PERIOD_S + speed**2 / (2 * a) + speed * a / (2 * j)
+    assert np.all(np.max(positions[:, MOVING] - last[MOVING], axis=0) <= reach)
+
+
+def test_a_jump_request_becomes_a_move_within_the_limits() -> None:
+    jump = Q0.copy()
+    jump[MOVING] += [1.2, 0.9, -1.0, -1.2, 0.6, 1.0]
+    positions = _run(lambda cycle: [jump] if cycle == 100 else [], 2500)
+    _assert_within_limits(positions)
+    np.testing.assert_allclose(positions[:101], np.tile(Q0, (101, 1)))  # nothing before it
+    np.testing.assert_allclose(positions[-1], jump, atol=1e-9)
+    # a jump is no stream: not extrapolated, no joint passes it, all on one joint line
+    way = (positions - Q0)[:, MOVING] / (jump - Q0)[MOVING]
+    assert np.all(np.diff(way, axis=0) >= -1e-12) and np.max(way) <= 1.0 + 1e-12
+    assert np.max(np.ptp(way, axis=1)) < 1e-6
+    top_speed = np.max(np.abs(np.diff(positions, axis=0)) / CYCLE_S / LIMITS["velocity"])
+    assert top_speed > 0.95  # as fast as the joints allow, no faster
+
+
+def test_a_ramp_into_a_joint_limit_stops_at_it() -> None:
+    direction = np.zeros(14)
+    direction[3] = 1.0  # left elbow toward its upper limit, -0.0698 rad
+    commands = {round(k * PERIOD_S / CYCLE_S): [np.minimum(Q0 + direction * 1.5 * k * PERIOD_S, UPPER)]
+                for k in range(1, 100)}
+    positions = _run(lambda cycle: commands.get(cycle, []), 2500)
+    _assert_within_limits(positions)
+    assert positions[-1, 3] == pytest.approx(UPPER[3], abs=1e-9)
+
+
+def test_a_command_after_a_long_gap_is_no_speed() -> None:
+    late = Q0 + 0.02
+    # after a second of nothing, 20 mrad more is 0.02 rad/s, not 1 rad/s extrapolated
+    positions = _run(lambda cycle: [late] if cycle == 1000 else [], 1500)
+    _assert_within_limits(positions)
+    assert np.max(positions - late) < 1e-3
+    np.testing.assert_allclose(positions[-1], late, atol=1e-9)
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.lists(st.tuples(st.integers(0, 40), st.floats(-1.0, 1.0), st.integers(0, 13)), min_size=1, max_size=40))
+def test_any_command_stream_stays_within_the_limits(stream: list[tuple[int, float, int]]) -> None:
+    """Random arrival gaps (0 = together with the previous), steps and joints, clamped into
+    the joint limits like the simulator does: the reference never leaves the limits and
+    Ruckig never fails."""
+    schedule: dict[int, list[np.ndarray]] = {}
+    cycle, q = 0, Q0.copy()
+    for gap, delta, joint in stream:
+        cycle += gap
+        q = np.clip(q + np.eye(14)[joint] * delta, LOWER, UPPER)
+        schedule.setdefault(cycle, []).append(q)
+    _assert_within_limits(_run(lambda c: schedule.get(c, []), cycle + 1500))
+
+
+def test_the_same_stream_gives_the_same_reference() -> None:
+    commands, _ = _ramp(0.4, until_s=0.3, late=lambda k: k % 3 == 0)
+    np.testing.assert_array_equal(_run(commands, 500), _run(commands, 500))
+
+
+def test_a_malformed_start_is_refused() -> None:
+    with pytest.raises(ConfigError, match="7 joints per arm"):
+        JointGenerator(np.zeros(13), limits=PANDA, cycle_s=CYCLE_S, command_period_s=PERIOD_S)
