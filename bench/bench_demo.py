@@ -1,9 +1,7 @@
 """The demo end to end: success rate, grip width, hand speed and latency, HSMM vs baseline.
 
 Runs ``handover demo`` for each controller on the same seeded, varied receivers,
-one after the other on this machine, with the simulated servos as they are by
-default (PD on each command) and with velocity feed-forward
-(``sim.velocity_feedforward``), and writes bench/results/demo.json.
+one after the other on this machine, and writes bench/results/demo.json.
 Usage: python bench/bench_demo.py [--handovers 20]
 """
 
@@ -17,15 +15,13 @@ import tempfile
 import time
 from common import write_results
 
-SERVO_MODES = {"pd": [], "feedforward": ["--set", "sim.velocity_feedforward=true"]}
 
-
-def run_demo(controller: str, handovers: int, seed: int, extra: list[str]) -> dict:
+def run_demo(controller: str, handovers: int, seed: int) -> dict:
     with tempfile.TemporaryDirectory() as out:
         started = time.perf_counter()
         result = subprocess.run(
             [sys.executable, "-m", "shared.cli", "demo", "--handovers", str(handovers), "--controller",
-             controller, "--seed", str(seed), "--out", out, "--json", *extra],
+             controller, "--seed", str(seed), "--out", out, "--json"],
             capture_output=True, text=True, check=False,
         )
         wall_s = time.perf_counter() - started
@@ -55,10 +51,7 @@ def main() -> None:
     results = {
         "handovers_per_controller": args.handovers,
         "seed": args.seed,
-        "servo_modes": {
-            mode: {c: run_demo(c, args.handovers, args.seed, extra) for c in ("hsmm", "baseline")}
-            for mode, extra in SERVO_MODES.items()
-        },
+        "controllers": {c: run_demo(c, args.handovers, args.seed) for c in ("hsmm", "baseline")},
     }
     write_results("demo", results)
     print(json.dumps(results, indent=2))

@@ -1,4 +1,5 @@
-"""Simulation speed: wall time per simulated second at the 500 Hz physics rate.
+"""Simulation speed: wall time per simulated second at the 1 kHz physics rate, the arms'
+joint generator included.
 
 Scenarios (each run ``SIM_SECONDS`` simulated seconds, ``REPEATS`` times, median kept):
 - ``free_arms``: grippers open, the object lies on the floor; arms follow a sinusoid.
@@ -21,13 +22,13 @@ from collections.abc import Callable
 import mujoco
 import numpy as np
 
-from shared.sim import Simulator
+from shared.sim import SimConfig, Simulator
 from shared.sim.scene import RECEIVER_PALM_HALF_M
 from common import write_results
 
 SIM_SECONDS = 10.0
 REPEATS = 3
-CONTROL_PERIOD_S = 0.01  # the pipeline's 100 Hz command rate: one step() call per command
+CONTROL_PERIOD_S = 0.01  # a 100 Hz command loop: one step() call per command
 
 
 def _free_arms(sim: Simulator) -> Callable[[float], None]:
@@ -91,7 +92,7 @@ def _measure(sim: Simulator, setup: Callable[[Simulator], Callable[[float], None
 
 
 def main() -> dict[str, object]:
-    sim = Simulator()
+    sim = Simulator(SimConfig(command_period_s=CONTROL_PERIOD_S))
     results: dict[str, object] = {
         "mujoco": mujoco.__version__,
         "physics_rate_hz": 1.0 / sim.config.timestep_s,

@@ -74,8 +74,7 @@ planning:                # bounds both planners put on the planned hands (shared
   object_clearance_m: 0.08       # a held object's back face stays this far in front of the arms (x = 0)
 
 sim:                     # the MuJoCo cell (see docs/sim.md for every gain)
-  timestep_s: 0.002      # physics at 500 Hz
-  velocity_feedforward: false  # true: servos track the commanded trajectory (2-3x the pace, docs/sim.md)
+  timestep_s: 0.001      # physics and the arms' jerk-limited joint generator at 1 kHz, as on a Franka (docs/sim.md)
   attach_distance_m: 0.01
   drop_height_m: 0.2
 

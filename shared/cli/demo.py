@@ -34,7 +34,7 @@ def add_command(subparsers: argparse._SubParsersAction) -> None:
     demo.add_argument("--out", type=Path, default=None, help="run folder (default: runs/demo-<time>)")
     demo.add_argument("--config", type=Path, default=None, help="configuration file for every service")
     demo.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                      help="override one entry for every service, e.g. --set sim.velocity_feedforward=true")
+                      help="override one entry for every service, e.g. --set sim.attach_distance_m=0.015")
     demo.add_argument("--json", action="store_true", help="print only the JSON summary on stdout")
     demo.set_defaults(handler=demo_command)
 

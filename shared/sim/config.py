@@ -1,9 +1,11 @@
 """Configuration of the simulated cell: physics rate, drives, grasp and drop rules.
 
 Defaults follow the real hardware where it is documented: Franka's joint torque
-limits (87 Nm for joints 1-4, 12 Nm for 5-7) come from the URDF, the gains are those
-that make a torque-limited position servo at 500 Hz track within milliradians, and the
-gripper squeezes with the Panda hand's 70 N continuous force.
+limits (87 Nm for joints 1-4, 12 Nm for 5-7) come from the URDF, the physics steps at
+Franka's 1 kHz control rate with a jerk-limited joint generator at Franka's joint limits
+(``shared.robot.franka_limits``), the gains are those that make a torque-limited
+position servo track within milliradians, and the gripper squeezes with the Panda hand's
+70 N continuous force.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ from shared.robot import ARM_DOF, MountConfig
 Vec3 = tuple[float, float, float]
 Gains7 = tuple[float, float, float, float, float, float, float]
 
-MAX_TIMESTEP_S = 0.002  # the physics must run at >= 500 Hz
+MAX_TIMESTEP_S = 0.001  # physics >= 1 kHz: the joint generator steps with it, at Franka's control rate
 
 
 def _positive(name: str, value: float) -> None:
@@ -34,15 +36,12 @@ class SimConfig:
         same mount. Collision flavour "mesh" (default here) gives the fingers their box
         pads, which is what touches the object; kinematics do not depend on it.
     arm_kp_nm_per_rad / arm_kv_nms_per_rad: per-joint position-servo gains j1..j7.
-    velocity_feedforward: the arm servos track the commanded trajectory, not only its
-        points: each command is ramped in over ``command_period_s`` and the servos get
-        the ramp's velocity too (capped at the URDF velocity limits), as Franka's joint
-        controller tracks a streamed trajectory. Without it a PD servo trails a moving
-        command by kv/kp x speed (0.1 s with the default gains). See
-        ``shared.sim.servo_reference``.
+    timestep_s: the physics step, which is also the joint generator's cycle (arm commands
+        go through ``shared.sim.joint_generator`` to the servos, as on a Franka).
     command_period_s: the nominal interval between joint commands (the sim service
-        sets it from control.rate_hz).
-    arm_armature_kgm2: reflected rotor inertia; also keeps stiff servos stable at 500 Hz.
+        sets it from control.rate_hz): the generator extrapolates the newest command
+        for 1.5 of these and takes two commands as one period apart in motion.
+    arm_armature_kgm2: reflected rotor inertia; also keeps stiff servos stable.
     gripper_*: servo on each hand's finger joint; the opening is twice the joint travel.
     weld_timeconst_s: stiffness of every grasp weld (MuJoCo solref time constant).
     attach_distance_m: a closed hand (or a receiver hand) takes hold of the object when
@@ -62,7 +61,6 @@ class SimConfig:
     urdf_dir: Path | None = None
     arm_kp_nm_per_rad: Gains7 = (4500.0, 4500.0, 3500.0, 3500.0, 2000.0, 2000.0, 2000.0)
     arm_kv_nms_per_rad: Gains7 = (450.0, 450.0, 350.0, 350.0, 200.0, 200.0, 200.0)
-    velocity_feedforward: bool = False
     command_period_s: float = 0.02
     arm_armature_kgm2: float = 0.1
     gripper_kp_n_per_m: float = 2000.0
@@ -78,7 +76,7 @@ class SimConfig:
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.timestep_s) and 0 < self.timestep_s <= MAX_TIMESTEP_S):
-            raise ConfigError(f"timestep_s={self.timestep_s} must be in (0, {MAX_TIMESTEP_S}] s (>= 500 Hz)")
+            raise ConfigError(f"timestep_s={self.timestep_s} must be in (0, {MAX_TIMESTEP_S}] s (>= 1 kHz)")
         for name in ("arm_kp_nm_per_rad", "arm_kv_nms_per_rad"):
             gains = getattr(self, name)
             if len(gains) != ARM_DOF:

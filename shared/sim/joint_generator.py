@@ -34,7 +34,7 @@ command, the extrapolation running out, a joint limit), not replanned every cycl
 Near a joint limit, a joint that could not otherwise stop before it brakes for it.
 
 Deterministic and bus-free: time is the count of cycles since the generator was made, and
-``command`` stamps each command with it.
+``command`` gives each command its slot in the stream on that clock.
 """
 
 from __future__ import annotations
@@ -135,12 +135,17 @@ class JointGenerator:
         command further away than the joints may go in that time is a jump, not a
         stream: its target is the command itself at rest, which the generator reaches
         on a straight joint line as fast as the limits allow."""
-        q = np.array(q, dtype=float)
-        periods = max(1, round((self.time_s - self._command_s) / self._period_s))
+        q, now_s = np.array(q, dtype=float), self.time_s
+        periods = max(1, round((now_s - self._command_s) / self._period_s))
         velocity = (q - self._command) / (periods * self._period_s)
         within = np.all(np.abs(velocity) <= STREAM_VELOCITY_SHARE * self._max_velocity)
         self._stream_velocity = velocity if within else np.zeros_like(velocity)
-        self._command, self._command_s = q, self.time_s
+        # A command stands for its slot in the stream, not for the cycle it landed on: at
+        # 120 Hz over 1 kHz cycles they land 8 or 9 ms apart, and each landing would move
+        # the extrapolated target by up to a cycle's travel (a 10 % speed wobble).
+        meant_s = self._command_s + periods * self._period_s
+        self._command = q
+        self._command_s = meant_s if abs(meant_s - now_s) <= 0.5 * self._period_s else now_s
         self._commands += 1
         self._braking[:] = False
 

@@ -16,7 +16,6 @@ import numpy as np
 
 from shared.errors import RobotModelError
 from shared.robot import (
-    arm_joint_limits,
     arm_joint_names,
     bimanual_urdf,
     finger_joint_names,
@@ -50,7 +49,6 @@ class SceneIndex:
     arm_actuators: np.ndarray
     arm_lower_rad: np.ndarray
     arm_upper_rad: np.ndarray
-    arm_velocity_rad_s: np.ndarray
     finger_qpos_adr: np.ndarray
     mimic_qpos_adr: np.ndarray
     gripper_actuators: np.ndarray
@@ -69,7 +67,7 @@ class SceneIndex:
     receiver_welds: np.ndarray
 
     def __post_init__(self) -> None:
-        arm = ("arm_qpos_adr", "arm_dof_adr", "arm_actuators", "arm_lower_rad", "arm_upper_rad", "arm_velocity_rad_s")
+        arm = ("arm_qpos_adr", "arm_dof_adr", "arm_actuators", "arm_lower_rad", "arm_upper_rad")
         for name in arm:
             if getattr(self, name).shape != (14,):
                 raise RobotModelError(f"SceneIndex.{name} must have 14 entries (left j1..7, right j1..7)")
@@ -266,8 +264,6 @@ def _index(model: mujoco.MjModel, config: SimConfig) -> SceneIndex:
         arm_actuators=_ids(model, mujoco.mjtObj.mjOBJ_ACTUATOR, [f"{n}_servo" for n in arm]),
         arm_lower_rad=model.jnt_range[arm_j, 0].copy(),
         arm_upper_rad=model.jnt_range[arm_j, 1].copy(),
-        # MuJoCo's URDF import keeps position limits only; the velocity limits come from the URDF.
-        arm_velocity_rad_s=arm_joint_limits(bimanual_urdf(config.mount, config.urdf_dir), config.mount).velocity.copy(),
         finger_qpos_adr=model.jnt_qposadr[finger_j].copy(),
         mimic_qpos_adr=model.jnt_qposadr[_mimic_joints(model, finger_j)].copy(),
         gripper_actuators=_ids(model, mujoco.mjtObj.mjOBJ_ACTUATOR, [f"{n}_servo" for n in fingers]),

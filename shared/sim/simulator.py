@@ -19,13 +19,14 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from shared.errors import ConfigError
+from shared.robot.franka_limits import PANDA
 from shared.sim.config import SimConfig
 from shared.sim.drop import DropDetector
 from shared.sim.grasp import GraspLogic
 from shared.sim.holding import holding_posture
+from shared.sim.joint_generator import JointGenerator
 from shared.objects import HandoverObject, get_object
 from shared.sim.scene import RECEIVER_PARK_M, SIDES, Scene, build_scene
-from shared.sim.servo_reference import ServoReference
 from shared.sim.state import SimState
 
 DEFAULT_OBJECT = "dishes"
@@ -128,10 +129,10 @@ class Simulator:
         self._grasps = GraspLogic(scene, self.config)
         self._drops = DropDetector(scene, self.config)
         self._gripper_command_m = np.zeros(2)
-        self._servo = ServoReference(q, float(data.time), period_s=self.config.command_period_s,
-                                     kv_over_kp_s=self._kv_over_kp_s,
-                                     velocity_limit_rad_s=index.arm_velocity_rad_s,
-                                     feedforward=self.config.velocity_feedforward)
+        # the modelled arm is example-robot-data's Panda, so Franka's Panda limits apply
+        self._generator = JointGenerator(q, limits=PANDA, cycle_s=model.opt.timestep,
+                                         command_period_s=self.config.command_period_s)
+        self._due_s = 0.0
         self._receiver_grasping = True
         self._dropped = False
         self._rejected_commands = self._clamped_commands = self._rejected_receiver = 0
@@ -144,7 +145,11 @@ class Simulator:
     # -- inputs ------------------------------------------------------------------------
 
     def apply_command(self, q: ArrayLike, gripper: ArrayLike) -> bool:
-        """Set the servo targets: q (14,) rad and gripper openings (2,) m.
+        """A new command: q (14,) rad for the joint generator, gripper openings (2,) m.
+
+        The arms do not jump to ``q``: the joint generator (``shared.sim.joint_generator``)
+        takes it as its newest target and the servos follow the generator from the next
+        physics step on.
 
         Returns False (and counts it) when the command is ignored: wrong shape or any
         non-finite value. Out-of-limit values are clamped into range and counted.
@@ -158,8 +163,7 @@ class Simulator:
         gripper_clamped = np.clip(gripper_cmd, 0.0, index.gripper_max_opening_m)
         if not (np.array_equal(q_clamped, q_cmd) and np.array_equal(gripper_clamped, gripper_cmd)):
             self._clamped_commands += 1
-        self._servo.command(q_clamped, float(self._data.time))
-        self._data.ctrl[index.arm_actuators] = self._servo.ctrl(float(self._data.time))
+        self._generator.command(q_clamped)
         self._data.ctrl[index.gripper_actuators] = 0.5 * gripper_clamped
         self._gripper_command_m = gripper_clamped
         return True
@@ -182,12 +186,24 @@ class Simulator:
     # -- physics -----------------------------------------------------------------------
 
     def step(self, duration_s: float) -> SimState:
-        """Advance physics by ``duration_s`` (rounded to whole physics steps, at least one)."""
+        """Advance physics by ``duration_s`` in whole physics steps (at least one).
+
+        The steps keep the simulated time on the sum of all requested durations, so a
+        120 Hz loop over 1 kHz physics alternates 8 and 9 steps instead of drifting 4 %.
+        Each step the joint generator advances one cycle and the arm servos get its
+        position shifted by kv/kp x its velocity: a position actuator applies
+        kp (ctrl - q) - kv qd, so that is kp (q_ref - q) + kv (qd_ref - qd), velocity
+        feed-forward the way Franka's joint controller tracks its stream.
+        """
         if not (math.isfinite(duration_s) and duration_s > 0):
             raise ConfigError(f"duration_s={duration_s} must be finite and > 0")
         model, data, index = self._scene.model, self._data, self._scene.index
-        for _ in range(max(1, round(duration_s / model.opt.timestep))):
-            data.ctrl[index.arm_actuators] = self._servo.ctrl(float(data.time))
+        self._due_s += duration_s
+        for _ in range(max(1, round((self._due_s - data.time) / model.opt.timestep))):
+            # the reference for the step's start: the actuator force is taken at the start
+            reference = self._generator.sample
+            data.ctrl[index.arm_actuators] = reference.position_rad + self._kv_over_kp_s * reference.velocity_rad_s
+            self._generator.update()
             self._grasps.update(data, self._gripper_command_m, self._receiver_grasping)
             mujoco.mj_step(model, data)
         held = bool(np.any(data.eq_active[index.robot_welds]) or np.any(data.eq_active[index.receiver_welds]))

@@ -104,9 +104,10 @@ def test_a_step_is_reached_together_on_a_straight_joint_line() -> None:
     assert max(arrived) - min(arrived) <= 1
 
 
-def test_a_ramp_is_followed_without_lag() -> None:
-    commands, direction = _ramp(0.4, until_s=1.0)
-    positions = _run(commands, 1000)
+@pytest.mark.parametrize("period_s", [PERIOD_S, 1 / 120])  # at 120 Hz they land 8 or 9 cycles apart
+def test_a_ramp_is_followed_without_lag(period_s: float) -> None:
+    commands, direction = _ramp(0.4, period_s=period_s, until_s=1.0)
+    positions = _run(commands, 1000, period_s=period_s)
     _assert_within_limits(positions)
     ramp = Q0 + np.outer(np.arange(1001) * CYCLE_S, direction * 0.4)
     settled = slice(300, 1001)  # after the start from rest

@@ -73,5 +73,5 @@ def test_holding_start_has_no_contact_except_hands_on_the_object(name: str) -> N
 
 
 def test_timestep_above_the_physics_limit_is_refused() -> None:
-    with pytest.raises(ConfigError, match="500 Hz"):
-        SimConfig(timestep_s=0.005)
+    with pytest.raises(ConfigError, match="1 kHz"):
+        SimConfig(timestep_s=0.002)

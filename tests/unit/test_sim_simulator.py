@@ -1,4 +1,5 @@
-"""The simulator step object: servo tracking, holding, input hygiene, determinism."""
+"""The simulator step object: arms that follow the joint generator, holding, input hygiene,
+determinism. The generator itself: tests/unit/test_sim_joint_generator.py."""
 
 from __future__ import annotations
 
@@ -7,7 +8,8 @@ import pytest
 
 from shared.errors import ConfigError
 from shared.robot import rest_posture
-from shared.sim import Simulator
+from shared.robot.franka_limits import PANDA
+from shared.sim import SimConfig, Simulator
 
 
 @pytest.fixture(scope="module")
@@ -15,50 +17,73 @@ def sim() -> Simulator:
     return Simulator()
 
 
-def test_servos_track_a_commanded_posture(sim: Simulator) -> None:
+def test_servos_reach_a_commanded_posture_within_franka_s_limits(sim: Simulator) -> None:
     sim.reset("router")
     target = rest_posture()
     assert np.max(np.abs(sim.state().q - target)) > 0.1  # a real move, not a no-op
     sim.apply_command(target, [0.08, 0.08])  # let go of the object so only the arms move
-    state = sim.step(1.0)
+    # a far posture is reached as fast as the joint generator allows, not in one lurch
+    fastest_s = float(np.max(np.abs(target - sim.state().q) / np.tile(PANDA.velocity_rad_s, 2)))
+    speeds = [np.abs(sim.step(0.01).qd) for _ in range(round(fastest_s / 0.01) + 100)]
+    state = sim.state()
     assert np.max(np.abs(state.q - target)) < 0.01
     assert np.max(np.abs(state.qd)) < 0.05
     np.testing.assert_allclose(state.gripper, [0.08, 0.08], atol=2e-3)
+    assert np.max(np.array(speeds) / np.tile(PANDA.velocity_rad_s, 2)) < 1.02  # the servos keep up, no more
 
 
-def _ramp(sim: Simulator, speed_rad_s: float, *, jitter: bool = False) -> tuple[float, float]:
-    """(largest tracking error, largest joint speed) while 50 Hz commands move four joints
-    at ``speed_rad_s``. ``jitter``: every fifth command comes a tick late, with the next."""
+RAMP_JOINTS = [0, 3, 7, 10]  # shoulders and elbows of both arms
+
+
+def _ramp(sim: Simulator, speed_rad_s: float, period_s: float, *, late_every: int = 0,
+          duration_s: float = 0.6) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Joint commands on a ramp at ``speed_rad_s``, one per control period as the sim
+    service delivers them (``late_every``: every n-th arrives a period late, with the
+    next), then none. Returns the times, the measured q and qd, every physics step."""
     q0 = sim.reset("book").q
     direction = np.zeros(14)
-    direction[[0, 3, 7, 10]] = 1.0
-    lags, speeds, late = [], [], None
-    for k in range(1, 26):
-        q = q0 + direction * speed_rad_s * k * 0.02
-        if jitter and k % 5 == 0:
-            late = q
-        else:
-            for command in ([late, q] if late is not None else [q]):
-                sim.apply_command(command, [0.08, 0.08])  # released: the arms move free of the object
-            late = None
-        state = sim.step(0.02)
-        lags.append(float(np.max(np.abs(state.q - q))))
-        speeds.append(float(np.max(np.abs(state.qd))))
-    return max(lags[5:]), max(speeds[5:])  # past the start-up transient
+    direction[RAMP_JOINTS] = 1.0
+    times, qs, qds, late, k = [], [], [], None, 0
+    while sim.state().time_s < duration_s + 0.3:
+        if sim.state().time_s >= (k + 1) * period_s - 1e-9 and (k + 1) * period_s <= duration_s + 1e-9:
+            k += 1
+            q = q0 + direction * speed_rad_s * k * period_s
+            if late_every and k % late_every == 0:
+                late = q
+            else:
+                for command in ([late, q] if late is not None else [q]):
+                    sim.apply_command(command, [0.08, 0.08])  # released: the arms move free of the object
+                late = None
+        state = sim.step(0.001)
+        times.append(state.time_s)
+        qs.append(state.q)
+        qds.append(state.qd)
+    return np.array(times), np.array(qs), np.array(qds)
 
 
-def test_servos_track_a_moving_command_with_velocity_feedforward() -> None:
-    from shared.sim import SimConfig
+@pytest.mark.parametrize("period_s", [0.02, 1 / 120])
+def test_measured_joints_follow_a_moving_command_within_10_ms(period_s: float) -> None:
+    speed = 0.4
+    times, q, _ = _ramp(Simulator(SimConfig(command_period_s=period_s)), speed, period_s)  # as the service sets it
+    ramp = q[0, RAMP_JOINTS] + speed * times[:, None]  # through every command, at its time
+    settled = (times > 0.2) & (times < 0.6)
+    # the lag that best aligns the measured joints with the commanded ramp (least squares)
+    lag_s = float(np.mean(ramp[settled] - q[settled][:, RAMP_JOINTS]) / speed)
+    print(f"measured lag behind a {speed} rad/s ramp at {1 / period_s:.0f} Hz commands: {lag_s * 1e3:.2f} ms")
+    assert 0.0 <= lag_s <= 0.010
+    residual = ramp[settled] - speed * lag_s - q[settled][:, RAMP_JOINTS]
+    assert np.max(np.abs(residual)) < 0.1 * speed * 0.010  # a steady follow, not an average of swings
+    # and when the commands stop the arm comes to rest at the last one
+    np.testing.assert_allclose(q[-1, RAMP_JOINTS], q[0, RAMP_JOINTS] + speed * 0.6, atol=2e-3)
 
-    feedforward = SimConfig(velocity_feedforward=True)
-    with_ff, _ = _ramp(Simulator(feedforward), 0.4)
-    without, _ = _ramp(Simulator(), 0.4)  # the default
-    assert without == pytest.approx(0.1 * 0.4, rel=0.2)  # a PD servo trails by kv/kp x speed
-    assert with_ff < 0.005
-    # a late command and the next arriving together are played in turn, not rushed
-    lag, top_speed = _ramp(Simulator(feedforward), 0.4, jitter=True)
-    assert top_speed < 1.25 * 0.4
-    assert lag < 0.4 * 0.02 + 0.005  # at most a period behind
+
+def test_a_late_command_is_no_burst_on_the_physical_joints(sim: Simulator) -> None:
+    speed = 0.4
+    times, _, qd = _ramp(sim, speed, 0.02, late_every=5)
+    settled = (times > 0.2) & (times < 0.6)
+    joint_speed = qd[settled][:, RAMP_JOINTS]
+    assert np.min(joint_speed) > 0.5 * speed
+    assert np.max(joint_speed) < 1.5 * speed
 
 
 def test_robot_holds_the_heaviest_object_rigidly(sim: Simulator) -> None:
@@ -103,12 +128,14 @@ def test_out_of_limit_commands_are_clamped_and_counted(sim: Simulator) -> None:
     start = sim.reset("book")
     q = start.q.copy()
     q[3] = 5.0  # joint 4 upper limit is -0.0698 rad
-    assert sim.apply_command(q, [0.0, -1.0])
+    assert sim.apply_command(q, [0.08, -1.0])  # the left hand lets go, so its arm is free
     state = sim.state()
     assert state.clamped_commands == 1
     index = sim.scene.index
-    assert sim.data.ctrl[index.arm_actuators[3]] == pytest.approx(index.arm_upper_rad[3])
     assert sim.data.ctrl[index.gripper_actuators[1]] == 0.0
+    state = sim.step(2.0)  # the joint goes to its limit (in ~1.2 s at 2.175 rad/s), not toward 5 rad
+    assert state.q[3] == pytest.approx(index.arm_upper_rad[3], abs=0.01)
+    assert state.q[3] <= index.arm_upper_rad[3] + 1e-3
 
 
 def test_same_inputs_give_the_same_trajectory() -> None:
@@ -138,16 +165,3 @@ def test_step_duration_must_be_positive(sim: Simulator) -> None:
     sim.reset("book")
     with pytest.raises(ConfigError):
         sim.step(0.0)
-
-
-def test_servo_ramp_stops_at_the_last_command_and_respects_the_velocity_limit() -> None:
-    from shared.sim.servo_reference import ServoReference
-
-    reference = ServoReference(np.zeros(1), 0.0, period_s=0.02, kv_over_kp_s=np.array([0.1]),
-                               velocity_limit_rad_s=np.array([2.0]), feedforward=True)
-    reference.command(np.array([0.02]), 0.0)  # 1 rad/s over one period
-    assert reference.ctrl(0.01)[0] == pytest.approx(0.01 + 0.1 * 1.0)  # halfway, plus kv/kp x velocity
-    assert reference.ctrl(0.05)[0] == pytest.approx(0.02)  # no further command: it stops, no push on
-    reference.command(np.array([1.02]), 1.0)  # 1 rad in 20 ms would be 50 rad/s: takes 0.5 s instead
-    assert reference.ctrl(1.25)[0] == pytest.approx(0.52 + 0.1 * 2.0)
-    assert reference.ctrl(2.0)[0] == pytest.approx(1.02)
