@@ -39,8 +39,8 @@ class SimConfig:
     timestep_s: the physics step, which is also the joint generator's cycle (arm commands
         go through ``shared.sim.joint_generator`` to the servos, as on a Franka).
     command_period_s: the nominal interval between joint commands (the sim service
-        sets it from control.rate_hz): the generator extrapolates the newest command
-        for 1.5 of these and takes two commands as one period apart in motion.
+        sets it from control.rate_hz): the generator gives each command a slot of this
+        length in the stream and extrapolates the newest for 2.5 of them.
     arm_armature_kgm2: reflected rotor inertia; also keeps stiff servos stable.
     gripper_*: servo on each hand's finger joint; the opening is twice the joint travel.
     weld_timeconst_s: stiffness of every grasp weld (MuJoCo solref time constant).

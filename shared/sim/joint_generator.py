@@ -8,30 +8,32 @@ physics, whose output the servos track.
 
 What it aims at. Commands come at the control rate, the generator runs at the physics
 rate. Held as a step, each command would make the arm lurch and wait; so the target is
-the newest command *extrapolated* by the stream's velocity (the difference of the last
-two commands over the periods between them, if no joint asks for more than
-``STREAM_VELOCITY_SHARE`` of its limit), with that velocity as the target velocity,
-for at most ``EXTRAPOLATION_PERIODS`` command periods. A ramp is then followed without
-lag. When commands stop the extrapolation stops too: the target becomes the last command
-at rest, and the arm comes to rest there, decelerating within its limits (it never keeps
-going on a stale velocity). A late, missing or jumping command only moves the target;
-the generator turns any target into a trajectory within the limits, so no input becomes
-a jump or a burst of speed.
+the newest command *extrapolated* along the stream: by its velocity (the difference of
+the last two commands over their slots), and by its acceleration when the last three came
+one slot apart, with that velocity and acceleration as the target's, for at most
+``EXTRAPOLATION_PERIODS`` command periods. A ramp is then followed without lag and a
+curved stream within a fraction of a milliradian. When commands stop the extrapolation
+stops too: the target becomes the last command at rest, and the arm comes to rest there
+within its limits (it never keeps going on a stale velocity). A late, missing or jumping
+command only moves the target; the generator turns any target into a trajectory within
+the limits, so no input becomes a jump or a burst of speed.
 
 How it follows a moving target. Ruckig plans to a target *state*; replanning every cycle
 to a point that moves on makes it chase the target and arrive only asymptotically (3 mrad
 behind after 0.2 s at 0.4 rad/s). So each cycle is planned in the target's frame: the
-frame moves with the target velocity, the target is at rest at its origin, the joint
-state is taken relative to it and the velocity limits are shifted by the target velocity
-(acceleration and jerk are unchanged by a constant-velocity frame). The plan then ends
-exactly on the moving target and stays on it.
+frame moves with the target velocity, the target is at its origin (with the stream's
+acceleration), the joint state is taken relative to it and the velocity limits are
+shifted by the target velocity. The plan then ends exactly on the moving target.
 
-One generator for both arms, synchronised: all 14 joints reach the target together, and a
-move from rest (a jump request, a stream that starts) runs on a straight line in joint
-space, so catching up does not move one hand ahead of the other and distort the grip on a
-shared object. A plan is carried out as planned until the target's rule changes (a new
-command, the extrapolation running out, a joint limit), not replanned every cycle.
-Near a joint limit, a joint that could not otherwise stop before it brakes for it.
+One generator for both arms, synchronised, so that the hands keep their grip on a shared
+object: all 14 joints reach the target together, and when the gap to the target lies on
+one joint-space line (a jump from rest, a stop, falling behind or ahead along the stream)
+every joint's limits are scaled to its share of that line, so the correction runs on it
+instead of bowing (Ruckig's phase synchronisation alone gives up on that as soon as one
+joint cruises at its limit). A plan is carried out as planned until the target's rule
+changes (a new command, the extrapolation running out, a joint limit), not replanned
+every cycle. Near a joint limit, a joint that could not otherwise stop before it brakes
+for it.
 
 Deterministic and bus-free: time is the count of cycles since the generator was made, and
 ``command`` gives each command its slot in the stream on that clock.
@@ -48,9 +50,12 @@ from shared.errors import ConfigError, SolverError
 from shared.robot.franka_limits import FrankaLimits
 from shared.robot.limits import ARM_DOF
 
-EXTRAPOLATION_PERIODS = 1.5
-"""How long past the newest command its extrapolation runs: the next command is due after
-one period, half a period more absorbs arrival jitter without stopping a moving arm."""
+EXTRAPOLATION_PERIODS = 2.5
+"""How long past the newest command's slot its extrapolation runs. The next is due after
+one period; 2.5 bridge one late or missing command (and arrival jitter) without touching
+the arm's motion, which halves how far a stream with late commands strays from its path
+(1.5 periods: 20.7 mrad worst case, 2.5: 6.7 mrad, 50 Hz commands, a fifth of them late);
+two in a row and the arm slows (to ~0.8 of the stream's speed) and catches up."""
 
 ON_TARGET = 1e-9
 """Relative position (rad), velocity (rad/s) and acceleration (rad/s²) below this are
@@ -58,7 +63,16 @@ rounding, not motion, and count as zero: Ruckig can fail to synchronise on 1e-14
 and zeroing them moves the reference by at most a nanoradian."""
 
 MOVING_RAD = 1e-6
-"""A joint with less than this to go is not held to the others' straight line."""
+"""A joint with less than this to go (or this share of the largest) is not held to the
+others' straight line."""
+
+STREAM_ACCELERATION_SHARE = 0.5
+"""The stream's acceleration is extrapolated only while no joint's exceeds this share of its
+limit: beyond, three commands disagree too much to be one smooth motion."""
+
+COLLINEAR = 0.02
+"""Relative position, velocity and acceleration count as one line when the second singular
+value of the three is below this share of the first."""
 
 STREAM_VELOCITY_SHARE = 0.9
 """A stream is extrapolated only while it asks at most this share of each joint's velocity
@@ -106,6 +120,11 @@ class JointGenerator:
         self._sample = JointSample(0.0, q0.copy(), np.zeros_like(q0), np.zeros_like(q0))
         self._command, self._command_s = q0.copy(), 0.0
         self._stream_velocity = np.zeros_like(q0)
+        self._stream_acceleration = np.zeros_like(q0)
+        self._target_acceleration = np.zeros_like(q0)  # of the latest target
+        # the last (up to) three commands: (q, slot in the stream, arrival time)
+        self._history: list[tuple[np.ndarray, int, float]] = [(q0.copy(), 0, -np.inf)]
+        self._slot_zero_s = 0.0
         self._commands = 0  # commands so far: with the target's rule, the key of its frame
         self._frame: tuple[object, ...] = ()
         self._braking = np.zeros(q0.size, dtype=bool)  # joints stopping for a limit
@@ -129,30 +148,49 @@ class JointGenerator:
         return self._sample
 
     def command(self, q: np.ndarray) -> None:
-        """A new joint command, now. The stream's velocity is its difference from the
-        previous command over the command periods between them: commands are made one
-        per period, so two that arrive together are still a period apart in motion. A
-        command further away than the joints may go in that time is a jump, not a
-        stream: its target is the command itself at rest, which the generator reaches
-        on a straight joint line as fast as the limits allow."""
-        q, now_s = np.array(q, dtype=float), self.time_s
-        periods = max(1, round((now_s - self._command_s) / self._period_s))
-        velocity = (q - self._command) / (periods * self._period_s)
-        within = np.all(np.abs(velocity) <= STREAM_VELOCITY_SHARE * self._max_velocity)
-        self._stream_velocity = velocity if within else np.zeros_like(velocity)
-        # A command stands for its slot in the stream, not for the cycle it landed on: at
-        # 120 Hz over 1 kHz cycles they land 8 or 9 ms apart, and each landing would move
-        # the extrapolated target by up to a cycle's travel (a 10 % speed wobble).
-        meant_s = self._command_s + periods * self._period_s
-        self._command = q
-        self._command_s = meant_s if abs(meant_s - now_s) <= 0.5 * self._period_s else now_s
+        """A new joint command, now.
+
+        Each command stands for its slot in the stream (one per command period), not for
+        the cycle it landed on: at 120 Hz over 1 kHz cycles they land 8 or 9 ms apart,
+        and taking that literally would wobble the target. A command that lands with the
+        previous one shows that the previous one was late (rather than one after a
+        missing command), so both get consecutive slots. The stream's velocity is the
+        difference of the last two commands over their slots, its acceleration the
+        change of that over the last three when they came one slot apart. A command
+        further away than the joints may go in its time is a jump, not a stream: its
+        target is the command itself at rest, reached on a straight joint line as fast
+        as the limits allow."""
+        q, now_s, period_s = np.array(q, dtype=float), self.time_s, self._period_s
+        last_q, last_slot, last_arrived_s = self._history[-1]
+        if now_s - last_arrived_s < 0.5 * period_s and len(self._history) > 1:
+            self._history[-1] = (last_q, self._history[-2][1] + 1, last_arrived_s)
+            slot = self._history[-1][1] + 1
+        else:
+            slot = last_slot + max(1, round((now_s - self._slot_s(last_slot)) / period_s))
+        if abs(self._slot_s(slot) - now_s) > 0.5 * period_s:  # the stream's clock is off: restart it here
+            self._slot_zero_s = now_s - slot * period_s
+        self._history = [*self._history[-2:], (q, slot, now_s)]
+        rates = [(b[0] - a[0]) / ((b[1] - a[1]) * period_s) for a, b in zip(self._history, self._history[1:])]
+        velocity = rates[-1]
+        if np.all(np.abs(velocity) <= STREAM_VELOCITY_SHARE * self._max_velocity):
+            self._stream_velocity = velocity
+            acceleration = (rates[-1] - rates[0]) / period_s
+            steady = len(rates) == 2 and slot - self._history[0][1] == 2 and bool(
+                np.all(np.abs(acceleration) <= STREAM_ACCELERATION_SHARE * self._max_acceleration))
+            self._stream_acceleration = acceleration if steady else self._at_rest
+        else:
+            self._stream_velocity = self._stream_acceleration = self._at_rest
+        self._command, self._command_s = q, self._slot_s(slot)
         self._commands += 1
         self._braking[:] = False
 
+    def _slot_s(self, slot: int) -> float:
+        return self._slot_zero_s + slot * self._period_s
+
     def update(self) -> JointSample:
         """Advance one cycle toward the target; the new sample is the reference for the
-        end of the cycle. Raises ``SolverError`` if Ruckig finds no trajectory (it always
-        should for inputs kept within the limits, as these are)."""
+        end of the cycle. Raises ``SolverError`` if Ruckig finds no trajectory even
+        unsynchronised (each joint alone always has one within its limits)."""
         time_s = (self._cycles + 1) * self._cycle_s
         frame, position, velocity = self._target(time_s)
         inp = self._input
@@ -168,20 +206,22 @@ class JointGenerator:
             relative_acceleration = _rounding_as_zero(current.acceleration_rad_s2)
             limits = [self._max_velocity - velocity, self._max_velocity + velocity,
                       self._max_acceleration, self._max_jerk]
-            if not (np.any(relative_velocity) or np.any(relative_acceleration)):
-                limits = _straight_line_limits(offset, limits)
+            # (a target that accelerates along the stream is followed closely: no line to keep)
+            line = None if np.any(self._target_acceleration) else _common_direction(
+                offset, relative_velocity * self._period_s, relative_acceleration * self._period_s**2)
+            if line is not None:
+                straight = _straight_line_limits(line, limits)
+                # only if the joints start within them: Ruckig cannot plan from beyond a limit
+                if np.all(np.abs(relative_velocity) <= straight[0]) and np.all(np.abs(relative_acceleration) <= straight[2]):
+                    limits = straight
             # (lists: Ruckig's binding converts them ~15x faster than numpy arrays)
             inp.current_position, inp.current_velocity, inp.current_acceleration = (
                 offset.tolist(), relative_velocity.tolist(), relative_acceleration.tolist())
             inp.max_velocity, inp.min_velocity = limits[0].tolist(), (-limits[1]).tolist()
             inp.max_acceleration, inp.max_jerk = limits[2].tolist(), limits[3].tolist()
+            inp.target_acceleration = self._target_acceleration.tolist()
             self._frame = frame
-        try:
-            result = self._ruckig.update(inp, self._output)
-        except RuckigError as error:
-            raise SolverError(f"joint generator: {error}") from None
-        if result not in (Result.Working, Result.Finished):
-            raise SolverError(f"joint generator: Ruckig returned {result}")
+        _plan(self._ruckig, inp, self._output)
         out = self._output
         out.pass_to_input(inp)
         self._cycles += 1
@@ -194,18 +234,29 @@ class JointGenerator:
         return self._sample
 
     def _target(self, time_s: float) -> tuple[tuple[object, ...], np.ndarray, np.ndarray]:
-        """Target position and velocity at ``time_s``: the newest command extrapolated
-        while it is fresh, else the command itself at rest; held within the joint limits,
-        and braking for a limit the arm could not otherwise stop at. With them the key of
-        the frame they move in: it changes only when the target's rule does."""
+        """Target position and velocity at ``time_s`` (its acceleration goes to
+        ``_target_acceleration``): the newest command extrapolated while it is fresh, else
+        the command itself at rest; held within the joint limits, and braking for a limit
+        the arm could not otherwise stop at. With them the key of the frame they move in:
+        it changes only when the target's rule does (every cycle while it accelerates)."""
         age_s = time_s - self._command_s
         fresh = age_s <= self._horizon_s and bool(np.any(self._stream_velocity))  # else: at rest anyway
+        rule: object = fresh
+        self._target_acceleration = self._at_rest
         if fresh:
-            position, velocity = self._command + self._stream_velocity * age_s, self._stream_velocity
+            a = self._stream_acceleration
+            velocity = self._stream_velocity + a * age_s
+            if np.any(np.abs(velocity) > STREAM_VELOCITY_SHARE * self._max_velocity):
+                a = self._at_rest  # it would speed past the limit: on at the stream's velocity
+                velocity = self._stream_velocity
+            position = self._command + self._stream_velocity * age_s + 0.5 * a * age_s**2
+            if np.any(a):
+                self._target_acceleration = a
+                rule = self._cycles  # the target accelerates: a new frame every cycle
         else:
             position, velocity = self._command, self._at_rest
         if not self._braking.any() and self._clear_of_limits(position) and self._clear_of_limits(self._sample.position_rad):
-            return (self._commands, fresh, self._no_joints, self._no_joints), position, velocity  # the usual case
+            return (self._commands, rule, self._no_joints, self._no_joints), position, velocity  # the usual case
         position = np.clip(position, self._lower, self._upper)
         at_limit = (position == self._upper) | (position == self._lower)
         # A joint heading for a limit it could not stop at by next cycle brakes for it from
@@ -222,12 +273,34 @@ class JointGenerator:
         self._braking |= newly
         position = np.where(self._braking, self._braking_at, position)
         velocity = np.where(self._braking | at_limit, 0.0, velocity)
-        frame = (self._commands, fresh, at_limit.tobytes(), self._braking.tobytes())
+        self._target_acceleration = np.where(self._braking | at_limit, 0.0, self._target_acceleration)
+        frame = (self._commands, rule, at_limit.tobytes(), self._braking.tobytes())
         return frame, position, velocity
 
     def _clear_of_limits(self, position: np.ndarray) -> bool:
         """Every joint further from both its limits than it could need to stop."""
         return bool((np.abs(position - self._middle) < self._free_half_range).all())
+
+
+def _plan(ruckig: Ruckig, inp: InputParameter, out: OutputParameter) -> None:
+    """One Ruckig cycle, synchronised, or each joint on its own where synchronising fails.
+
+    Ruckig's synchronisation can fail on degenerate inputs that are all but on target,
+    e.g. at rest relative to a target that keeps a small acceleration (seen in the closed
+    loop: "error in step 2 ... t sync 0"); unsynchronised, every joint alone is solvable.
+    """
+    for synchronization in (Synchronization.Phase, Synchronization.No):
+        inp.synchronization = synchronization
+        try:
+            result = ruckig.update(inp, out)
+        except (RuckigError, ValueError) as error:  # ValueError: a result code the binding does not name
+            result, failure = None, error
+        if result in (Result.Working, Result.Finished):
+            inp.synchronization = Synchronization.Phase
+            return
+        failure = failure if result is None else result
+    inp.synchronization = Synchronization.Phase
+    raise SolverError(f"joint generator: Ruckig found no trajectory: {failure}")
 
 
 def _stopping_distance(speed: np.ndarray, acceleration: np.ndarray, max_acceleration: np.ndarray,
@@ -242,26 +315,37 @@ def _stopping_distance(speed: np.ndarray, acceleration: np.ndarray, max_accelera
     return ramp_m + speed_then**2 / (2 * max_acceleration) + speed_then * max_acceleration / (2 * max_jerk)
 
 
-def _straight_line_limits(offset: np.ndarray, limits: list[np.ndarray]) -> list[np.ndarray]:
-    """Limits that make a move from rest to the origin a straight joint line.
+def _common_direction(*vectors: np.ndarray) -> np.ndarray | None:
+    """The joint-space line that the relative position, velocity and acceleration (each
+    scaled to comparable units) all lie on, or None if they do not: the generator is at
+    rest off the target (a jump), or behind or ahead of it along the stream's own
+    direction (a late command, a stop)."""
+    stacked = np.column_stack(vectors)
+    if not np.any(np.abs(stacked) > MOVING_RAD):
+        return None
+    left, singular, _ = np.linalg.svd(stacked, full_matrices=False)
+    if singular[1] > COLLINEAR * singular[0]:
+        return None
+    return left[:, 0]
+
+
+def _straight_line_limits(line: np.ndarray, limits: list[np.ndarray]) -> list[np.ndarray]:
+    """Limits that keep a correction along ``line`` on that line in joint space.
 
     ``limits`` are the upward and downward speed, acceleration and jerk per joint. Ruckig's
     phase synchronisation keeps a straight line only when every joint's share of the move
     fits its own limits, and falls back to time synchronisation (same start and end, but
-    bowed) otherwise, e.g. when the slowest joint cruises at its velocity limit. Scaling
-    every joint's limits to its share of the move under the tightest joint's makes the
-    profiles proportional. Joints that (nearly) do not move keep their limits.
+    bowed, which moves one hand against the other) otherwise, e.g. when the slowest joint
+    cruises at its velocity limit. Scaling every joint's limits to its share of the line
+    under the tightest joint's makes the profiles proportional. Joints that (nearly) do
+    not take part keep their own limits.
     """
-    distance = np.abs(offset)
-    moving = distance > MOVING_RAD
-    if not np.any(moving):
-        return limits
-    downward = offset > 0  # toward the origin
-    speed = np.where(downward, limits[1], limits[0])
+    share = np.abs(line)
+    moving = share > MOVING_RAD * float(np.max(share))
     straight = []
-    for limit in (speed, limits[2], limits[3]):
-        per_rad = float(np.min(limit[moving] / distance[moving]))
-        straight.append(np.where(moving, per_rad * distance, limit))
+    for limit in (np.minimum(limits[0], limits[1]), limits[2], limits[3]):
+        per_unit = float(np.min(limit[moving] / share[moving]))
+        straight.append(np.where(moving, per_unit * share, limit))
     return [straight[0], straight[0], straight[1], straight[2]]
 
 

@@ -70,8 +70,9 @@ class Simulator:
         self.config = config if config is not None else SimConfig()
         self._scenes: dict[str, Scene] = {}
         self._holding_q: dict[str, np.ndarray] = {}
-        gains = np.array(self.config.arm_kv_nms_per_rad) / np.array(self.config.arm_kp_nm_per_rad)
-        self._kv_over_kp_s = np.tile(gains, 2)
+        kp = np.tile(np.array(self.config.arm_kp_nm_per_rad), 2)
+        self._kv_over_kp_s = np.tile(np.array(self.config.arm_kv_nms_per_rad), 2) / kp
+        self._kp = kp
         self.reset()
 
     # -- setup -------------------------------------------------------------------------
@@ -133,6 +134,7 @@ class Simulator:
         self._generator = JointGenerator(q, limits=PANDA, cycle_s=model.opt.timestep,
                                          command_period_s=self.config.command_period_s)
         self._due_s = 0.0
+        self._acceleration, self._inertia_torque = np.zeros(model.nv), np.zeros(model.nv)
         self._receiver_grasping = True
         self._dropped = False
         self._rejected_commands = self._clamped_commands = self._rejected_receiver = 0
@@ -190,19 +192,26 @@ class Simulator:
 
         The steps keep the simulated time on the sum of all requested durations, so a
         120 Hz loop over 1 kHz physics alternates 8 and 9 steps instead of drifting 4 %.
-        Each step the joint generator advances one cycle and the arm servos get its
-        position shifted by kv/kp x its velocity: a position actuator applies
-        kp (ctrl - q) - kv qd, so that is kp (q_ref - q) + kv (qd_ref - qd), velocity
-        feed-forward the way Franka's joint controller tracks its stream.
+        Each step the arm servos get the joint generator's reference for the step's start,
+        shifted by kv/kp x its velocity plus M(q) x its acceleration / kp: a position
+        actuator applies kp (ctrl - q) - kv qd, so that is kp (q_ref - q) +
+        kv (qd_ref - qd) + M qdd_ref, the feed-forward with which Franka's joint
+        controller tracks its stream (without the inertia term an arm accelerating at
+        Franka's limits trails by M a / kp, millimetres at the hand, and the two hands of
+        a held object drift apart). Then the generator advances one cycle.
         """
         if not (math.isfinite(duration_s) and duration_s > 0):
             raise ConfigError(f"duration_s={duration_s} must be finite and > 0")
         model, data, index = self._scene.model, self._data, self._scene.index
         self._due_s += duration_s
         for _ in range(max(1, round((self._due_s - data.time) / model.opt.timestep))):
-            # the reference for the step's start: the actuator force is taken at the start
+            # the reference for the step's start: the actuator force is taken at the start;
+            # M(q) from the previous step's mj_step (qM), one millisecond old
             reference = self._generator.sample
-            data.ctrl[index.arm_actuators] = reference.position_rad + self._kv_over_kp_s * reference.velocity_rad_s
+            self._acceleration[index.arm_dof_adr] = reference.acceleration_rad_s2
+            mujoco.mj_mulM(model, data, self._inertia_torque, self._acceleration)
+            data.ctrl[index.arm_actuators] = (reference.position_rad + self._kv_over_kp_s * reference.velocity_rad_s
+                                              + self._inertia_torque[index.arm_dof_adr] / self._kp)
             self._generator.update()
             self._grasps.update(data, self._gripper_command_m, self._receiver_grasping)
             mujoco.mj_step(model, data)

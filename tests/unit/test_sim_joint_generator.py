@@ -114,16 +114,54 @@ def test_a_ramp_is_followed_without_lag(period_s: float) -> None:
     assert np.max(np.abs(positions[settled] - ramp[settled])) < 1e-6
 
 
+FAULTS = {
+    "late": {"late": lambda k: k % 5 == 0},  # every fifth arrives a period late, with the next
+    "missing": {"drop": lambda k: k % 5 == 0},
+    "two late": {"late": lambda k: k % 7 in (0, 1)},  # two in a row: the extrapolation runs out
+    "two missing": {"drop": lambda k: k % 7 in (0, 1)},
+}
+
+
 @pytest.mark.parametrize("period_s", [PERIOD_S, 1 / 120])
-@pytest.mark.parametrize("fault", ["late", "missing"])
+@pytest.mark.parametrize("fault", FAULTS)
 def test_a_late_or_missing_command_is_neither_a_stop_nor_a_burst(period_s: float, fault: str) -> None:
-    every_fifth = {"drop": lambda k: k % 5 == 0} if fault == "missing" else {"late": lambda k: k % 5 == 0}
-    commands, _ = _ramp(0.4, period_s=period_s, until_s=1.0, **every_fifth)
+    commands, direction = _ramp(0.4, period_s=period_s, until_s=1.0, **FAULTS[fault])
     positions = _run(commands, 1000, period_s=period_s)
     _assert_within_limits(positions)
-    speed = np.diff(positions[300:950, MOVING], axis=0) / CYCLE_S
-    assert np.min(speed) > 0.5 * 0.4  # slows while the command is overdue, never stops
-    assert np.max(speed) < 1.5 * 0.4  # catches up within half the stream's speed again
+    settled = slice(300, 950)
+    if fault in ("late", "missing"):  # one command: the extrapolation bridges it, the ramp goes on unchanged
+        ramp = Q0 + np.outer(np.arange(1001) * CYCLE_S, direction * 0.4)
+        assert np.max(np.abs(positions[settled] - ramp[settled])) < 1e-6
+    speed = np.diff(positions[settled, MOVING], axis=0) / CYCLE_S
+    assert np.min(speed) > 0.75 * 0.4  # slows while two commands are overdue, never stops
+    assert np.max(speed) < 1.25 * 0.4  # and catches up without a rush
+
+
+def _curve(t_s: np.ndarray) -> np.ndarray:
+    """A smooth 14-joint path from Q0: sinusoids up to 0.8 rad/s and 4.6 rad/s²."""
+    rng = np.random.default_rng(0)
+    omega, phase, amplitude = rng.uniform(2, 6, 14), rng.uniform(0, 6, 14), rng.uniform(0.05, 0.15, 14)
+    return Q0 + amplitude * (np.sin(np.outer(t_s, omega) + phase) - np.sin(phase))
+
+
+@pytest.mark.parametrize(("late_share", "within_rad"), [(0.0, 2.5e-3), (0.2, 1e-2)])
+def test_a_curved_stream_is_followed_along_its_path(late_share: float, within_rad: float) -> None:
+    """What keeps a held object's grip: the reference stays on the commanded joint path
+    (measured as the distance to its nearest point), also when commands come late."""
+    late = np.random.default_rng(1).random(100) < late_share
+    schedule: dict[int, list[np.ndarray]] = {}
+    waiting: list[np.ndarray] = []
+    for k in range(1, 100):
+        waiting.append(_curve(np.array([k * PERIOD_S]))[0])
+        if not late[k]:
+            schedule[round(k * PERIOD_S / CYCLE_S)] = waiting
+            waiting = []
+    positions = _run(lambda cycle: schedule.get(cycle, []), 2000)
+    _assert_within_limits(positions)
+    path = _curve(np.arange(0.0, 2.1, 2e-4))
+    deviation = [np.min(np.linalg.norm(path[max(0, 5 * i - 400):5 * i + 150] - positions[i], axis=1))
+                 for i in range(300, 1950)]
+    assert max(deviation) < within_rad
 
 
 def test_when_commands_stop_the_arm_comes_to_rest_at_the_last_one() -> None:
@@ -132,11 +170,14 @@ def test_when_commands_stop_the_arm_comes_to_rest_at_the_last_one() -> None:
     positions = _run(commands, 1000)
     _assert_within_limits(positions)
     last = Q0 + direction * speed * 0.5
-    np.testing.assert_allclose(positions[-300:], np.tile(last, (300, 1)), atol=1e-9)  # still, there
-    # it ran on no further than the extrapolation plus a jerk-limited stop
-    a, j = LIMITS["acceleration"][MOVING], LIMITS["jerk"][MOVING]
+    np.testing.assert_allclose(positions[-200:], np.tile(last, (200, 1)), atol=1e-9)  # still, there
+    # it ran on no further than the extrapolation plus a jerk-limited stop, all joints
+    # together (at the rate the slowest of them allows), so the stop is on the stream's line
+    a, j = np.min(LIMITS["acceleration"][MOVING]), np.min(LIMITS["jerk"][MOVING])
     reach = speed * EXTRAPOLATION_PERIODS * PERIOD_S + speed**2 / (2 * a) + speed * a / (2 * j)
-    assert np.all(np.max(positions[:, MOVING] - last[MOVING], axis=0) <= reach)
+    overshoot = np.max(positions[:, MOVING] - last[MOVING], axis=0)
+    assert np.all(overshoot <= reach)
+    assert np.ptp(overshoot) < 1e-6
 
 
 def test_a_jump_request_becomes_a_move_within_the_limits() -> None:
@@ -186,6 +227,37 @@ def test_any_command_stream_stays_within_the_limits(stream: list[tuple[int, floa
         q = np.clip(q + np.eye(14)[joint] * delta, LOWER, UPPER)
         schedule.setdefault(cycle, []).append(q)
     _assert_within_limits(_run(lambda c: schedule.get(c, []), cycle + 1500))
+
+
+def test_a_degenerate_input_that_ruckig_cannot_synchronise_is_planned_joint_by_joint() -> None:
+    """Captured from a closed-loop run that stopped the sim: at rest on a target that keeps
+    a tiny acceleration, Ruckig's synchronisation fails ("error in step 2 ... t sync 0")."""
+    from ruckig import InputParameter, OutputParameter, Ruckig, Synchronization
+
+    from shared.sim.joint_generator import _plan
+
+    # the input as logged (only the accelerations' last digits differ)
+    acceleration = [2.036378745629008e-05, 5.603118289343456e-05, -7.848900089868495e-05, 5.545938108753035e-06,
+                    8.348760562881807e-05, -2.128793141764618e-05, -3.77663388562155e-05, -0.0002637014191009278,
+                    8.029734557268853e-05, 0.0003135767901341069, -3.560329631113746e-06, -9.965830400915365e-05,
+                    -0.0001119389477111099, -1.274205700951825e-05]
+    target_acceleration = list(acceleration)
+    target_acceleration[2], target_acceleration[7] = -7.848900089868494e-05, -0.0002637014191009257
+    frame_velocity = [-7.70235651e-07, -2.119181081e-06, 2.968606912e-06, -2.09827989e-07, -3.15765071e-06,
+                      8.05203344e-07, 1.428381309e-06, 1.0856228205e-05, -3.305709962e-06, -1.2909520871e-05,
+                      1.46581979e-07, 4.102783841e-06, 4.608347522e-06, 5.24572897e-07]
+    inp, out, ruckig = InputParameter(14), OutputParameter(14), Ruckig(14, CYCLE_S)
+    inp.current_position = inp.current_velocity = inp.target_position = inp.target_velocity = [0.0] * 14
+    inp.current_acceleration, inp.target_acceleration = acceleration, target_acceleration
+    inp.max_velocity = (LIMITS["velocity"] - frame_velocity).tolist()
+    inp.min_velocity = (-LIMITS["velocity"] - frame_velocity).tolist()
+    inp.max_acceleration, inp.max_jerk = LIMITS["acceleration"].tolist(), LIMITS["jerk"].tolist()
+    inp.synchronization = Synchronization.Phase
+    with pytest.raises(Exception, match="t sync"):  # the failure is Ruckig's own
+        Ruckig(14, CYCLE_S).update(inp, OutputParameter(14))
+    _plan(ruckig, inp, out)
+    np.testing.assert_allclose(out.new_acceleration, target_acceleration, atol=1e-9)
+    assert inp.synchronization == Synchronization.Phase  # synchronised again from the next plan
 
 
 def test_the_same_stream_gives_the_same_reference() -> None:

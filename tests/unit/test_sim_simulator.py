@@ -70,7 +70,7 @@ def test_measured_joints_follow_a_moving_command_within_10_ms(period_s: float) -
     # the lag that best aligns the measured joints with the commanded ramp (least squares)
     lag_s = float(np.mean(ramp[settled] - q[settled][:, RAMP_JOINTS]) / speed)
     print(f"measured lag behind a {speed} rad/s ramp at {1 / period_s:.0f} Hz commands: {lag_s * 1e3:.2f} ms")
-    assert 0.0 <= lag_s <= 0.010
+    assert abs(lag_s) <= 0.010
     residual = ramp[settled] - speed * lag_s - q[settled][:, RAMP_JOINTS]
     assert np.max(np.abs(residual)) < 0.1 * speed * 0.010  # a steady follow, not an average of swings
     # and when the commands stop the arm comes to rest at the last one
@@ -82,8 +82,8 @@ def test_a_late_command_is_no_burst_on_the_physical_joints(sim: Simulator) -> No
     times, _, qd = _ramp(sim, speed, 0.02, late_every=5)
     settled = (times > 0.2) & (times < 0.6)
     joint_speed = qd[settled][:, RAMP_JOINTS]
-    assert np.min(joint_speed) > 0.5 * speed
-    assert np.max(joint_speed) < 1.5 * speed
+    assert np.min(joint_speed) > 0.95 * speed  # the generator bridges a late command
+    assert np.max(joint_speed) < 1.05 * speed
 
 
 def test_robot_holds_the_heaviest_object_rigidly(sim: Simulator) -> None:
