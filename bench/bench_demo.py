@@ -20,7 +20,7 @@ def run_demo(controller: str, handovers: int, seed: int) -> dict:
     with tempfile.TemporaryDirectory() as out:
         started = time.perf_counter()
         result = subprocess.run(
-            [sys.executable, "-m", "shared.cli", "demo", "--handovers", str(handovers), "--controller",
+            [sys.executable, "-m", "services.cli", "demo", "--handovers", str(handovers), "--controller",
              controller, "--seed", str(seed), "--out", out, "--json"],
             capture_output=True, text=True, check=False,
         )
