@@ -165,3 +165,35 @@ def test_step_duration_must_be_positive(sim: Simulator) -> None:
     sim.reset("book")
     with pytest.raises(ConfigError):
         sim.step(0.0)
+
+
+@pytest.mark.parametrize("period_s", [0.02, 1 / 120])
+def test_a_held_object_moved_at_human_pace_keeps_its_grip(period_s: float) -> None:
+    """Grip-consistent joint commands (both hands solved for the object's width at every
+    slot) on a minimum-jerk move of 0.16 m in 0.8 s, peak hand speed ~0.4 m/s: the joint
+    generator, the servos and the welds together keep the grip width within 0.5 mm, so a
+    larger strain in the closed loop comes from the commands, not from the arms."""
+    import mujoco
+
+    from shared.sim.holding import _solve_arm
+
+    sim = Simulator(SimConfig(command_period_s=period_s))
+    start = sim.reset("book")
+    width, solver = sim.obj.grip_width_m, mujoco.MjData(sim.model)
+    center0, q, peak_mps, worst_m = np.array(sim.config.hold_center_m), start.q.copy(), 0.0, 0.0
+    for k in range(1, round(1.0 / period_s)):
+        s = min(k * period_s / 0.8, 1.0)
+        center = center0 + np.array([0.15, 0.0, 0.05]) * (10 * s**3 - 15 * s**4 + 6 * s**5)
+        for side, sign in ((0, 1.0), (1, -1.0)):  # TCPs w/2 either side, approach axes facing
+            q[7 * side:7 * side + 7], residual_m, _ = _solve_arm(
+                sim.scene, solver, q, side, center + [0.0, sign * width / 2, 0.0], np.array([0.0, -sign, 0.0]))
+            assert residual_m < 1e-3
+        before = sim.state().hands["left"]
+        sim.apply_command(q, [0.0, 0.0])
+        state = sim.step(period_s)
+        peak_mps = max(peak_mps, float(np.linalg.norm(state.hands["left"] - before)) / period_s)
+        worst_m = max(worst_m, abs(state.grip_width_m - width))
+    assert state.object_held_by_robot == (True, True) and not state.object_dropped
+    assert peak_mps > 0.3  # a real move at about human pace
+    np.testing.assert_allclose(state.hands["left"][[0, 2]], (center0 + [0.15, 0.0, 0.05])[[0, 2]], atol=2e-3)
+    assert worst_m < 0.5e-3
