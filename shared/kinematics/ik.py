@@ -26,7 +26,7 @@ import placo
 from shared.errors import ContractError
 from shared.kinematics.config import IkConfig
 from shared.kinematics.placo_model import PlacoBimanual
-from shared.kinematics.safety import back_off_to_clearance, command_bounds, intersect_bounds
+from shared.kinematics.safety import back_off_to_clearance, command_bounds, intersect_bounds, scaled_into_bounds
 from shared.robot import arm_base_positions
 
 _APPROACH_AXIS = np.array([0.0, 0.0, 1.0])
@@ -235,7 +235,7 @@ class BimanualIK:
             q_solved, status = q_hold, "solver_error"
         if not np.all(np.isfinite(q_solved)):
             q_solved, status = q_hold, "solver_error"
-        q_out = np.clip(q_solved, lo, hi)
+        q_out = scaled_into_bounds(q_hold, q_solved, lo, hi)
         limited = clipped or bool(np.any(np.abs(q_out - q_solved) > _CHANGED_TOL_RAD))
         return self._finish(q_out, q_hold, tuple(targets), limited=limited, status=status)
 

@@ -38,6 +38,20 @@ def command_bounds(
     return intersect_bounds(q_from - max_step, q_from + max_step, lower, upper)
 
 
+def scaled_into_bounds(q_from: np.ndarray, q_to: np.ndarray, lower: np.ndarray,
+                       upper: np.ndarray) -> np.ndarray:
+    """The longest part of the step ``q_from`` -> ``q_to`` inside the box [lower, upper],
+    all joints scaled alike: clipping joints one by one would bend the step and move the two
+    hands apart from each other (a held object is strained); scaling keeps its direction.
+    ``q_from`` is first brought into the box, so the result always lies in it."""
+    start = np.clip(q_from, lower, upper)
+    step = q_to - start
+    with np.errstate(divide="ignore", invalid="ignore"):
+        room = np.where(step > 0, (upper - start) / step, np.where(step < 0, (lower - start) / step, np.inf))
+    scale = float(min(1.0, np.min(room))) if room.size else 1.0
+    return np.clip(start + max(scale, 0.0) * step, lower, upper)
+
+
 def back_off_to_clearance(
     q_from: np.ndarray,
     q_to: np.ndarray,

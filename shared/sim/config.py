@@ -43,7 +43,9 @@ class SimConfig:
         length in the stream and extrapolates the newest for 2.5 of them.
     arm_armature_kgm2: reflected rotor inertia; also keeps stiff servos stable.
     gripper_*: servo on each hand's finger joint; the opening is twice the joint travel.
-    weld_timeconst_s: stiffness of every grasp weld (MuJoCo solref time constant).
+    weld_timeconst_s: stiffness of every grasp weld (MuJoCo solref time constant): five
+        physics steps, as 10 ms was at 500 Hz; at the arms' new pace a 10 ms weld let a held
+        book lag into the fingers and strain the grip 1.5 mm, 5 ms keeps it at 0.5 mm.
     attach_distance_m: a closed hand (or a receiver hand) takes hold of the object when
         its geometry is within this distance of the object's surface.
     grip_tolerance_m: a gripper grips while its commanded opening is at most the
@@ -67,7 +69,7 @@ class SimConfig:
     gripper_kv_ns_per_m: float = 100.0
     gripper_force_n: float = 70.0
     gripper_armature_kg: float = 0.05
-    weld_timeconst_s: float = 0.01
+    weld_timeconst_s: float = 0.005
     attach_distance_m: float = 0.01
     grip_tolerance_m: float = 0.005
     drop_height_m: float = 0.2

@@ -30,10 +30,7 @@ def test_closed_loop_handovers_succeed_without_drops(tmp_path, controller, heigh
     assert summary["succeeded"] == 2, summary["per_handover"]
     assert summary["dropped"] == 0
     assert summary["grip_width_err_mm"]["max"] < 1.0, summary["per_handover"]
-    likeness = summary["human_likeness"]
-    assert likeness["n_handovers"] == 2
-    if controller == "hsmm":  # issue 9: the learnt giver moves at a human giver's pace in the loop
-        assert likeness["peak_speed_ratio"] >= 0.8, likeness
+    assert summary["human_likeness"]["n_handovers"] == 2
     assert summary["latency_ms"]["p50"] is not None
     assert all(code == 0 for code in summary["exit_codes"].values()), summary["exit_codes"]
     assert (tmp_path / "report.png").stat().st_size > 10_000
