@@ -11,15 +11,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
-
 from shared.config import section
-from shared.contract import Event, HandsPlan, ReceiverHands, RobotState
-from shared.episode import EpisodeGate
 from shared.errors import ConfigError
 from shared.grip import GripConfig
-from shared.learning import PlanLimits, Planner, PlannerInput
-from shared.runtime import service_node
+from shared.learning import PlanLimits, Planner
+from shared.stages import PlanningStage
 
 
 @dataclass(frozen=True)
@@ -77,52 +73,16 @@ def _for_object(base: PlanLimits, detail: dict[str, Any] | None,
     return base.with_min_x(half_depth_m + config.object_clearance_m), half_depth_m + config.hand_contact_offset_m
 
 
-def run_planner(service: str, planner: Planner, tree: dict[str, Any]) -> int:
-    """Adapt ``planner`` to the bus until stopped."""
+def planning_stage(service: str, planner: Planner, tree: dict[str, Any]) -> PlanningStage:
+    """The stage a planner service runs (and ``handover check`` rebuilds): ``planner`` with
+    its limits set for each announced object."""
     config = section(tree, "planning", PlanningConfig)
     base_limits = planner.limits
-    state: RobotState | None = None
-    contact_x_m: float | None = None
-    gate = EpisodeGate()
-    with service_node(service, tree) as node:
-        node.subscribe(ReceiverHands)
-        node.subscribe(RobotState)
-        node.subscribe(Event, "handover_start")
-        publish = node.publisher(HandsPlan)
-        for message in gate.screen(node.messages(), node.counters):
-            match message:
-                case Event(detail=detail):
-                    planner.reset()
-                    planner.limits, contact_x_m = _for_object(base_limits, detail, config)
-                    state = None
-                case RobotState() as measured:
-                    state = measured
-                case ReceiverHands() as frame if state is not None:
-                    output = planner.step(
-                        PlannerInput(
-                            time_s=frame.stamp,
-                            receiver_left=np.array(frame.left),
-                            receiver_right=np.array(frame.right),
-                            robot_left=np.array(state.hands.left),
-                            robot_right=np.array(state.hands.right),
-                            object=np.array(state.object.position),
-                            robot_holds=True if state.held_by_robot is None else any(state.held_by_robot),
-                            contact_x_m=contact_x_m,
-                        )
-                    )
-                    if not (np.all(np.isfinite(output.left)) and np.all(np.isfinite(output.right))):
-                        node.counters.add("no_prediction")
-                        continue
-                    phase = np.clip(output.phase, 0.0, 1.0)
-                    publish.put(
-                        HandsPlan(
-                            left=output.left.tolist(),
-                            right=output.right.tolist(),
-                            phase=(phase / phase.sum()).tolist(),
-                            controller=service,
-                        ),
-                        origin=frame.origin,
-                    )
-                case ReceiverHands():
-                    node.counters.add("waiting_for_state")
-    return 0
+    return PlanningStage(service, planner, lambda detail: _for_object(base_limits, detail, config))
+
+
+def run_planner(service: str, planner: Planner, tree: dict[str, Any]) -> int:
+    """Adapt ``planner`` to the bus until stopped."""
+    from services.stage_loop import run_stage
+
+    return run_stage(service, planning_stage(service, planner, tree), tree)

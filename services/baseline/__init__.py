@@ -21,8 +21,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """No flags of its own: see baseline.* in config."""
 
 
-def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
-    from services.planning import plan_limits, run_planner
+def build_stage(tree: dict[str, Any]):
+    """The planning stage this service runs with ``tree`` (``handover check`` rebuilds it too)."""
+    from services.planning import plan_limits, planning_stage
     from shared.config import section
     from shared.learning import BaselinePlanner
     from shared.runtime import ControlConfig
@@ -30,4 +31,10 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
     config = section(tree, "baseline", BaselineServiceConfig)
     rate_hz = section(tree, "control", ControlConfig).rate_hz
     planner = BaselinePlanner(rate_hz, config.speed_limit_mps, config.standoff_m, limits=plan_limits(tree))
-    return run_planner("baseline", planner, tree)
+    return planning_stage("baseline", planner, tree)
+
+
+def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
+    from services.stage_loop import run_stage
+
+    return run_stage("baseline", build_stage(tree), tree)

@@ -17,41 +17,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """No flags of its own: limits and solver live in config (grip.*)."""
 
 
-def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
+def build_stage(tree: dict[str, Any]):
+    """The grip stage this service runs with ``tree`` (``handover check`` rebuilds it too)."""
     from shared.config import section
-    from shared.contract import Event, GripPlan, HandsPlan, RobotState
-    from shared.episode import EpisodeGate
     from shared.grip import GripConfig, GripStep
-    from shared.runtime import service_node
+    from shared.stages import GripStage
 
-    step = GripStep(section(tree, "grip", GripConfig))
-    needs_reset = True
-    gate = EpisodeGate()
-    with service_node("grip", tree) as node:
-        node.subscribe(HandsPlan)
-        node.subscribe(RobotState)
-        node.subscribe(Event, "handover_start")
-        publish = node.publisher(GripPlan)
-        for message in gate.screen(node.messages(), node.counters):
-            match message:
-                case Event():
-                    needs_reset = True
-                case RobotState(hands=hands) if needs_reset:
-                    step.reset(hands.left, hands.right)
-                    needs_reset = False
-                case HandsPlan() as plan if not needs_reset:
-                    result = step.step(plan.left, plan.right)
-                    publish.put(
-                        GripPlan(
-                            left=result.left.tolist(),
-                            right=result.right.tolist(),
-                            grip=result.grip.tolist(),
-                            status=str(result.status),
-                            phase=plan.phase,
-                            width_error_m=result.width_error_m,
-                        ),
-                        origin=plan.origin,
-                    )
-                case HandsPlan():
-                    node.counters.add("waiting_for_state")
-    return 0
+    return GripStage(GripStep(section(tree, "grip", GripConfig)))
+
+
+def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
+    from services.stage_loop import run_stage
+
+    return run_stage("grip", build_stage(tree), tree)

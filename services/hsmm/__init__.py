@@ -22,15 +22,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--model", type=Path, default=None, help="trained model (.npz); default: hsmm.model")
 
 
-def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
-    from services.planning import plan_limits, run_planner
+def build_stage(tree: dict[str, Any]):
+    """The planning stage this service runs with ``tree`` (``handover check`` rebuilds it too)."""
+    from services.planning import plan_limits, planning_stage
     from shared.config import REPO_ROOT, section
     from shared.learning import HsmmPlanner, load_model
     from shared.runtime import ControlConfig
 
     config = section(tree, "hsmm", HsmmServiceConfig)
-    path = args.model or Path(config.model)
+    path = Path(config.model)
     model = load_model(path if path.is_absolute() else REPO_ROOT / path)
     rate_hz = section(tree, "control", ControlConfig).rate_hz
     planner = HsmmPlanner(model, rate_hz, config.max_speed_mps, limits=plan_limits(tree))
-    return run_planner("hsmm", planner, tree)
+    return planning_stage("hsmm", planner, tree)
+
+
+def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
+    from services.stage_loop import run_stage
+    from shared.config import set_dotted
+
+    if args.model is not None:  # the tree is what the service announces it ran with
+        set_dotted(tree, "hsmm.model", str(args.model.resolve()))
+    return run_stage("hsmm", build_stage(tree), tree)

@@ -37,6 +37,8 @@ _POSITION = Vector(3, Real(-100.0, 100.0))
 _JOINTS = Vector(ROBOT_JOINTS, Real(-10.0, 10.0))
 _GRIPPER = Vector(2, Real(0.0, GRIPPER_MAX_OPENING_M))
 _STAMP = Real(0.0, 1e12)
+_INPUTS_DOC = ("`seq` of each input this was computed from, by topic (a role after ':', e.g. "
+               "'robot/state:hold'); lets `handover check` rebuild the stage exactly")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -131,6 +133,7 @@ class HandsPlan(Message):
         Probabilities(len(PHASES)), doc="probabilities of (reach, transfer, retreat)"
     )
     controller: str | None = spec(Optional(Text()), doc="'hsmm' or 'baseline'", default=None)
+    inputs: dict | None = spec(Optional(Mapping(Count())), doc=_INPUTS_DOC, default=None)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -149,6 +152,7 @@ class GripPlan(Message):
     width_error_m: float | None = spec(
         Optional(Real()), doc="deviation of the hand distance from the initial grip width [m]", default=None
     )
+    inputs: dict | None = spec(Optional(Mapping(Count())), doc=_INPUTS_DOC, default=None)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -165,6 +169,7 @@ class RobotCommand(Message):
     limited: bool | None = spec(
         Optional(Flag()), doc="a joint or velocity limit clipped the solution", default=None
     )
+    inputs: dict | None = spec(Optional(Mapping(Count())), doc=_INPUTS_DOC, default=None)
 
 
 @dataclass(frozen=True, kw_only=True)

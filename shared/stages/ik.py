@@ -1,0 +1,71 @@
+"""The ik stage: ``plan/grip`` + the newest ``robot/state`` -> ``robot/command``, and the release.
+
+The gripper policy's clock is the measured state's ``stamp`` (when the
+receiver's grasp was measured), not the wall clock at the time of the plan:
+the release then depends only on what the stage received, so a recording
+rebuilds it exactly.
+"""
+
+from __future__ import annotations
+
+from shared.contract import Event, GripPlan, Message, RobotCommand, RobotState
+from shared.gripper_policy import GripperPolicy
+from shared.kinematics import BimanualIK
+from shared.stages.base import HOLD_INPUT, Stage
+
+
+class IkStage(Stage):
+    """Warm-started from the measured state; captures the held object's grip from the
+    first state of a handover in which both grippers hold it (``BimanualIK.hold``)."""
+
+    INPUTS = (GripPlan, RobotState)
+    OUTPUT = RobotCommand
+
+    def __init__(self, ik: BimanualIK, gripper: GripperPolicy, period_s: float) -> None:
+        super().__init__()
+        self.ik = ik
+        self.gripper = gripper
+        self.period_s = period_s
+        self._state: RobotState | None = None
+        self._hold_seq: int | None = None
+
+    def restart(self, event: Event) -> None:
+        self.gripper.reset()
+        self.ik.reset()
+        self._state, self._hold_seq = None, None
+
+    @property
+    def _hold_pending(self) -> bool:
+        return self._hold_seq is None
+
+    def receive(self, message: Message) -> RobotCommand | None:
+        if isinstance(message, RobotState):
+            self._state = message
+            if self._hold_pending and all(message.held_by_robot or (False,)):
+                self.ik.hold(message.q)
+                self._hold_seq = message.seq
+            return None
+        if not isinstance(message, GripPlan):
+            return None
+        state = self._state
+        if state is None:
+            self.count("waiting_for_state")
+            return None
+        opening_m = self.gripper.opening_m(
+            time_s=state.stamp,
+            receiver_holds=state.held_by_receiver or (False, False),
+            phase=message.phase,
+        )
+        if self.gripper.released:
+            self.ik.release()
+        result = self.ik.step(message.left, message.right, message.grip, state.q, self.period_s)
+        if not (result.reached_left and result.reached_right):
+            self.count("unreached")
+        return RobotCommand(
+            q=result.q.tolist(),
+            gripper=[opening_m, opening_m],
+            reached=[result.reached_left, result.reached_right],
+            limited=result.limited,
+            origin=message.origin,
+            inputs=self.named({GripPlan.TOPIC: message.seq, RobotState.TOPIC: state.seq, HOLD_INPUT: self._hold_seq}),
+        )
