@@ -42,10 +42,12 @@ def stop_on_signals(stop: threading.Event) -> None:
 def service_node(service: str, tree: dict[str, Any]) -> Iterator[Node]:
     """Open a service's node from the configuration tree, stopping on SIGINT/SIGTERM."""
     from shared.bus import BusConfig, Node
+    from shared.recording.provenance import Provenance, config_key
 
     bus = BusConfig.from_tree(tree)
     with Node(service, bus) as node:
         stop_on_signals(node.stop)
+        node.answer_queries(config_key(bus.cell, service), Provenance.of(service, tree).to_json().encode())
         logging.getLogger(f"handover.{service}").info(
             "%s up in cell %s via %s", service, bus.cell, ", ".join(bus.connect)
         )

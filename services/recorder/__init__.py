@@ -20,13 +20,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
+    from services.recorder.provenance import ProvenanceCollector
     from shared.bus import BusConfig, Node
     from shared.recording import LoggedSample, McapLog
+    from shared.recording.provenance import RECORDING_METADATA, Provenance
     from shared.runtime import stop_on_signals
 
     bus = BusConfig.from_tree(tree)
     keys = args.keys or f"handover/{bus.cell}/**"
     log = McapLog(args.out)
+    log.write_metadata(RECORDING_METADATA, Provenance.of("recorder", tree).metadata())
     try:
         with Node("recorder", bus) as node:
             stop_on_signals(node.stop)
@@ -38,8 +41,10 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
                 node.counters.add("recorded")
 
             node.declare_raw_subscriber(keys, on_sample)
+            collector = ProvenanceCollector(node.session, bus.cell, log)
             LOG.info("recording %s to %s", keys, args.out)
             node.stop.wait()
+            collector.close()
     finally:
         log.close()
         LOG.info("wrote %d messages to %s", log.count, args.out)

@@ -157,6 +157,12 @@ class Node:
         """Undecoded samples for observers that keep bytes as they are (the recorder)."""
         self._declared.append(self.session.declare_subscriber(keyexpr, callback))
 
+    def answer_queries(self, keyexpr: str, payload: bytes) -> None:
+        """Reply ``payload`` to every query on ``keyexpr`` (a service's provenance)."""
+        self._declared.append(
+            self.session.declare_queryable(keyexpr, lambda query: query.reply(keyexpr, payload))
+        )
+
     def messages(self, *, until_s: float | None = None, poll_s: float = 0.2) -> Iterator[Message]:
         """The service loop's input: validated messages, oldest first, until the node stops.
 

@@ -64,6 +64,12 @@ class McapLog:
             )
             self.count += 1
 
+    def write_metadata(self, name: str, metadata: dict[str, str]) -> None:
+        """A metadata record (outside the chunks, on disk at once: a killed recorder keeps it)."""
+        with self._lock:
+            self._writer.add_metadata(name, metadata)
+            self._stream.flush()
+
     def close(self) -> None:
         with self._lock:
             if self._stream.closed:
