@@ -19,7 +19,7 @@ EXIT_ERROR = 2
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from shared.cli import bus_tools, demo, learning_tools, recording_tools, run
+    from shared.cli import bus_tools, check_tools, demo, learning_tools, recording_tools, run
 
     parser = argparse.ArgumentParser(
         prog="handover",
@@ -29,6 +29,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_run_command(subparsers)
     bus_tools.add_commands(subparsers)
     recording_tools.add_commands(subparsers)
+    check_tools.add_commands(subparsers)
     learning_tools.add_commands(subparsers)
     demo.add_command(subparsers)
     return parser

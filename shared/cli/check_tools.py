@@ -1,0 +1,64 @@
+"""``handover check`` and ``handover export``: a recording as a regression test, and as a Foxglove file."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from shared.cli.app import json_line
+
+EXIT_DIVERGED = 1
+
+
+def add_commands(subparsers: argparse._SubParsersAction) -> None:
+    from shared.recording.check import DEFAULT_TOLERANCE
+
+    check = subparsers.add_parser(
+        "check", help="rebuild hsmm/baseline, grip and ik from a recording offline and compare their outputs")
+    check.add_argument("file", type=Path, help="MCAP recording of a running cell")
+    check.add_argument("--tolerance", type=float, default=DEFAULT_TOLERANCE,
+                       help=f"largest accepted difference per field (default {DEFAULT_TOLERANCE})")
+    check.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                       help="change the recorded configuration of every service, e.g. --set hsmm.max_speed_mps=1.0")
+    check.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    check.set_defaults(handler=check_command)
+
+
+def check_command(args: argparse.Namespace) -> int:
+    from shared.recording.check import check_recording
+    from shared.runtime import configure_logging
+
+    configure_logging()
+    report = check_recording(args.file, tolerance=args.tolerance, overrides=args.overrides,
+                             progress=not args.json and sys.stderr.isatty())
+    if args.json:
+        print(json_line(report.as_dict()))
+    else:
+        print_report(report)
+    return 0 if report.ok else EXIT_DIVERGED
+
+
+def print_report(report) -> None:
+    """The human view: one line per stage, the problems, the verdict."""
+    print(f"{report.path}: {report.checked} outputs rebuilt, tolerance {report.tolerance:g}")
+    for stage in report.stages:
+        stats = stage.stats
+        skipped = sum(stage.skipped.values())
+        print(f"  {stage.service:<9} handover/{stage.cell}/{stage.topic:<14} {stats.compared:>6} checked"
+              f" {skipped:>5} skipped  max {stats.max:.3g}  p99 {stats.p99:.3g}"
+              f"  {'ok' if stats.first is None else 'DIVERGED'}")
+        for reason, count in stage.skipped.items():
+            print(f"      skipped {count}: {reason}")
+    for problem in report.problems:
+        print(f"  note: {problem}")
+    first = report.first_diverging
+    if first is not None:
+        divergence = first.stats.first
+        print(f"first diverging stage: {first.service} (handover/{first.cell}/{first.topic}) at seq {divergence.seq},"
+              f" origin {divergence.origin:.6f}: {divergence.field} differs by {divergence.difference:.3g}"
+              f" (recorded {divergence.recorded}, rebuilt {divergence.other})")
+    elif report.ok:
+        print("every checked output rebuilt within tolerance")
+    else:
+        print("nothing could be checked")
