@@ -39,7 +39,7 @@ class LoggedSample:
 class McapLog:
     """Appends samples to an MCAP file; thread-safe (Zenoh callbacks come from many threads)."""
 
-    def __init__(self, path: Path, *, chunk_size: int = 256 * 1024) -> None:
+    def __init__(self, path: Path, *, chunk_size: int = 64 * 1024) -> None:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         try:
