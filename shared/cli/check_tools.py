@@ -24,6 +24,12 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
     check.add_argument("--json", action="store_true", help="one JSON object on stdout")
     check.set_defaults(handler=check_command)
 
+    export = subparsers.add_parser("export", help="write a recording as a file Foxglove displays (JSON schemas, 3-D view)")
+    export.add_argument("file", type=Path, help="MCAP recording")
+    export.add_argument("--foxglove", type=Path, required=True, metavar="OUT.mcap", help="the file to write")
+    export.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    export.set_defaults(handler=export_command)
+
 
 def check_command(args: argparse.Namespace) -> int:
     from shared.recording.check import check_recording
@@ -62,3 +68,20 @@ def print_report(report) -> None:
         print("every checked output rebuilt within tolerance")
     else:
         print("nothing could be checked")
+
+
+def export_command(args: argparse.Namespace) -> int:
+    from shared.recording.foxglove_export import export_foxglove
+    from shared.runtime import configure_logging
+
+    configure_logging()
+    summary = export_foxglove(args.file, args.foxglove)
+    if args.json:
+        print(json_line(summary.as_dict()))
+        return 0
+    print(f"wrote {sum(summary.messages.values())} messages on {len(summary.messages)} topics to {summary.path}")
+    for key, count in sorted(summary.skipped_invalid.items()):
+        print(f"  left out {count} invalid payloads of {key}")
+    if summary.truncated:
+        print(f"  note: {summary.truncated}")
+    return 0
