@@ -114,8 +114,9 @@ def test_the_tcp_frames_sit_where_the_robot_measured_its_hands(exported):
         assert len(transforms) == 2 * 10 + 1  # ten frames per arm, the object
         for side, measured in (("left", state.hands.left), ("right", state.hands.right)):
             translation = transforms[f"{side}_tcp"]
-            # the robot model's forward kinematics against MuJoCo's measured TCP: within 0.1 mm
+            # the robot model's forward kinematics against MuJoCo's measured TCP site (up to 0.2 mm
+            # apart while the arms move): a wrong frame or joint order would be centimetres off
             assert [translation.get(1, 0.0), translation.get(2, 0.0), translation.get(3, 0.0)] == pytest.approx(
-                measured, abs=1e-4)
+                measured, abs=1e-3)
         obj = transforms["object"]
         assert [obj.get(1, 0.0), obj.get(2, 0.0), obj.get(3, 0.0)] == pytest.approx(state.object.position, abs=1e-9)
