@@ -85,3 +85,51 @@ def export_command(args: argparse.Namespace) -> int:
     if summary.truncated:
         print(f"  note: {summary.truncated}")
     return 0
+
+
+def live_replay_command(args: argparse.Namespace) -> int:
+    """``replay --sources-only [--check]``: sources into the live cell, outputs compared on request."""
+    import threading
+
+    from shared.bus import BusConfig, open_client_session
+    from shared.config import config_from_args
+    from shared.demo.cell import wait_for_services
+    from shared.errors import ConfigError
+    from shared.recording.live_check import DEFAULT_LIVE_TOLERANCE, live_check, pipeline_services
+    from shared.runtime import stop_on_signals
+
+    if args.check and not args.sources_only:
+        raise ConfigError("--check compares live outputs with recorded ones: it needs --sources-only")
+    bus = BusConfig.from_tree(config_from_args(args))
+    session = open_client_session(bus)
+    stop = threading.Event()
+    stop_on_signals(stop)
+    try:
+        if args.check:
+            wait_for_services(session, bus.cell, pipeline_services(args.file), timeout_s=60.0)
+        report = live_check(args.file, session, bus.cell, speed=args.speed, should_stop=stop.is_set,
+                            tolerance=DEFAULT_LIVE_TOLERANCE if args.tolerance is None else args.tolerance,
+                            live_out=args.live_out)
+    finally:
+        session.close()
+    if not args.check:
+        result = {"file": str(args.file), "sent": report.sent}
+        print(json_line(result) if args.json else f"replayed {report.sent} source messages from {args.file}")
+        return 0
+    if args.json:
+        print(json_line(report.as_dict()))
+    else:
+        print(f"{report.path}: {report.sent} source messages replayed, tolerance {report.tolerance:g} (p99)")
+        for topic, stage in report.stages.items():
+            stats = stage.stats
+            print(f"  {topic:<14} {stats.compared:>5}/{stage.recorded:<5} matched  max {stats.max:.3g}"
+                  f"  p99 {stats.p99:.3g}  same state {stage.same_state}  flags differ {stage.flags_differ}"
+                  f"  {'ok' if stage.ok() else 'DIFFERS'}")
+        for problem in report.problems:
+            print(f"  note: {problem}")
+        exact = report.exact
+        print(f"live outputs rebuilt from the inputs they name: {exact.checked} checked, "
+              f"{'exact' if exact.ok else 'NOT exact'}")
+        if not exact.ok:
+            print_report(exact)
+    return 0 if report.ok else EXIT_DIVERGED

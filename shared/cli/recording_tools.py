@@ -23,6 +23,14 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
     replay.add_argument("file", type=Path, help="MCAP recording")
     replay.add_argument("--speed", type=float, default=1.0, help="playback speed factor")
     replay.add_argument("--keys", default=None, help="only keys matching this key expression")
+    replay.add_argument("--sources-only", action="store_true",
+                        help="replay only mocap/receiver, robot/state and event/handover_start, into --cell")
+    replay.add_argument("--check", action="store_true",
+                        help="with --sources-only: compare the live hsmm/baseline, grip and ik outputs with the recording")
+    replay.add_argument("--tolerance", type=float, default=None,
+                        help="with --check: largest accepted p99 difference per stage (default 0.05)")
+    replay.add_argument("--live-out", type=Path, default=None, metavar="FILE",
+                        help="with --check: keep the live session (sources sent, outputs received) as MCAP")
     replay.add_argument("--json", action="store_true", help="one JSON object on stdout")
     add_config_args(replay)
     replay.set_defaults(handler=replay_command)
@@ -45,6 +53,10 @@ def replay_command(args: argparse.Namespace) -> int:
     from shared.recording import read_samples, replay
 
     configure_logging()
+    if args.sources_only or args.check:
+        from shared.cli.check_tools import live_replay_command
+
+        return live_replay_command(args)
     samples = read_samples(args.file, args.keys)
     session = open_client_session(BusConfig.from_tree(config_from_args(args)))
     stop = threading.Event()

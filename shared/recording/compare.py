@@ -64,6 +64,7 @@ class DiffStats:
     """Differences of one stage's outputs: count, max and p99, per field, the first divergence."""
 
     tolerance: float
+    ignored: tuple[str, ...] = IGNORED_FIELDS
     compared: int = 0
     per_message: list[float] = field(default_factory=list)
     per_field: dict[str, float] = field(default_factory=dict)
@@ -74,7 +75,7 @@ class DiffStats:
         if other is None:
             diffs = {"(output)": math.inf}
         else:
-            diffs = field_differences(recorded, other)
+            diffs = field_differences(recorded, other, self.ignored)
         worst_field = max(diffs, key=diffs.__getitem__)
         worst = diffs[worst_field]
         self.compared += 1

@@ -34,8 +34,16 @@ def replay(
     should_stop: Callable[[], bool] = lambda: False,
     clock: Callable[[], float] = time.time,
     sleep: Callable[[float], None] = time.sleep,
+    sent_hook: Callable[[LoggedSample, bytes], None] = lambda sample, payload: None,
+    keep_spacing: bool = False,
 ) -> int:
-    """Publish samples through ``put`` at ``speed`` times real time; returns how many were sent."""
+    """Publish samples through ``put`` at ``speed`` times real time; returns how many were sent.
+
+    ``sent_hook`` sees each sample with the payload that went out (the live check maps
+    re-stamped origins back to recorded ones with it). With ``keep_spacing`` every message
+    is moved by the same shift (now minus the first log time), so stamps keep their
+    recorded spacing exactly even when the replay runs late; a late message only looks
+    older. Without it, each message keeps the age it had when it was recorded."""
     if not speed > 0:
         raise ConfigError(f"--speed must be > 0, got {speed}")
     sent = 0
@@ -49,6 +57,9 @@ def replay(
         delay_s = start_wall_s + (log_s - first_log_s) / speed - clock()
         if delay_s > 0:
             sleep(delay_s)
-        put(sample.key, restamped(sample, clock()))
+        now_s = clock()
+        payload = restamped(sample, start_wall_s + (log_s - first_log_s) if keep_spacing else now_s)
+        put(sample.key, payload)
+        sent_hook(sample, payload)
         sent += 1
     return sent
