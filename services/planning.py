@@ -1,9 +1,10 @@
-"""The loop shared by the hsmm and baseline services: one planner step per mocap frame.
+"""What the hsmm and baseline services share: one planner step per mocap frame.
 
 ``mocap/receiver`` + ``robot/state`` in, ``plan/hands`` out; the planner
 restarts on ``event/handover_start`` and ignores what is still in flight from the
 previous handover. The plan carries the mocap frame's
-``origin`` so end-to-end latency can be measured downstream.
+``origin`` so end-to-end latency can be measured downstream. The per-message
+logic is ``shared.stages.PlanningStage``; this module sets its limits from config.
 """
 
 from __future__ import annotations
