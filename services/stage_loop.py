@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from shared.contract import Event
+from shared.contract import HandoverStart
 from shared.episode import EpisodeGate
 from shared.runtime import service_node
 from shared.stages import Stage
@@ -16,7 +16,7 @@ def run_stage(service: str, stage: Stage, tree: dict[str, Any]) -> int:
     with service_node(service, tree) as node:
         for message_type in stage.INPUTS:
             node.subscribe(message_type)
-        node.subscribe(Event, "handover_start")
+        node.subscribe(HandoverStart)
         publish = node.publisher(stage.OUTPUT)
         stage.count = node.counters.add
         for message in gate.screen(node.messages(), node.counters):

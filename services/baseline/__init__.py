@@ -3,38 +3,17 @@
 from __future__ import annotations
 
 import argparse
-from dataclasses import dataclass
 from typing import Any
 
 HELP = "baseline planner (straight toward the receiver's hands): mocap/receiver -> plan/hands"
-
-
-@dataclass(frozen=True)
-class BaselineServiceConfig:
-    """Speed limit and how far short of the receiver's hands it stops."""
-
-    speed_limit_mps: float = 0.5
-    standoff_m: float = 0.15
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """No flags of its own: see baseline.* in config."""
 
 
-def build_stage(tree: dict[str, Any]):
-    """The planning stage this service runs with ``tree`` (``handover check`` rebuilds it too)."""
-    from services.planning import plan_limits, planning_stage
-    from shared.config import section
-    from shared.learning import BaselinePlanner
-    from shared.runtime import ControlConfig
-
-    config = section(tree, "baseline", BaselineServiceConfig)
-    rate_hz = section(tree, "control", ControlConfig).rate_hz
-    planner = BaselinePlanner(rate_hz, config.speed_limit_mps, config.standoff_m, limits=plan_limits(tree))
-    return planning_stage("baseline", planner, tree)
-
-
 def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
     from services.stage_loop import run_stage
+    from shared.stages.planning import baseline_stage
 
-    return run_stage("baseline", build_stage(tree), tree)
+    return run_stage("baseline", baseline_stage(tree), tree)

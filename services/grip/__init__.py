@@ -17,16 +17,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """No flags of its own: limits and solver live in config (grip.*)."""
 
 
-def build_stage(tree: dict[str, Any]):
-    """The grip stage this service runs with ``tree`` (``handover check`` rebuilds it too)."""
-    from shared.config import section
-    from shared.grip import GripConfig, GripStep
-    from shared.stages import GripStage
-
-    return GripStage(GripStep(section(tree, "grip", GripConfig)))
-
-
 def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
     from services.stage_loop import run_stage
+    from shared.stages.grip import grip_stage
 
-    return run_stage("grip", build_stage(tree), tree)
+    return run_stage("grip", grip_stage(tree), tree)

@@ -12,7 +12,6 @@ stretched; it lets go of that constraint when the grippers open.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 from typing import Any
 
 HELP = "PlaCo bimanual IK: plan/grip + robot/state -> robot/command"
@@ -22,22 +21,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """No flags of its own: weights and margins live in config (ik.*, gripper.*, robot.*)."""
 
 
-def build_stage(tree: dict[str, Any]):
-    """The ik stage this service runs with ``tree`` (``handover check`` rebuilds it too)."""
-    from shared.config import section
-    from shared.gripper_policy import GripperConfig, GripperPolicy
-    from shared.kinematics import BimanualIK, IkConfig
-    from shared.robot import MountConfig
-    from shared.runtime import ControlConfig
-    from shared.stages import IkStage
-
-    mount = section(tree, "robot", MountConfig)
-    ik = BimanualIK(dataclasses.replace(section(tree, "ik", IkConfig), mount=mount))
-    gripper = GripperPolicy(section(tree, "gripper", GripperConfig))
-    return IkStage(ik, gripper, section(tree, "control", ControlConfig).period_s)
-
-
 def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
     from services.stage_loop import run_stage
+    from shared.stages.ik import ik_stage
 
-    return run_stage("ik", build_stage(tree), tree)
+    return run_stage("ik", ik_stage(tree), tree)

@@ -172,6 +172,7 @@ class _Trees:
                                     "its outputs are rebuilt with the first")
                 self._by_service.setdefault(service, provenance)
         self._warned: set[str] = set()
+        self._warned_files: set[tuple[str, str]] = set()
 
     @staticmethod
     def _parse(override: str) -> tuple[str, Any]:
@@ -200,8 +201,8 @@ class _Trees:
     def _check_files(self, service: str, provenance: Provenance) -> None:
         for key, recorded in provenance.files.items():
             now = sha256_of(resolve_file(str(recorded.get("path"))))
-            if now != recorded.get("sha256") and (service, key) not in self._warned:
-                self._warned.add((service, key))  # type: ignore[arg-type]
+            if now != recorded.get("sha256") and (service, key) not in self._warned_files:
+                self._warned_files.add((service, key))
                 self._problems.append(f"{service}: {key} = {recorded.get('path')} has changed since the recording "
                                       f"(sha256 {str(recorded.get('sha256'))[:12]} then, {str(now)[:12]} now)")
 

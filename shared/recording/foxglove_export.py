@@ -18,7 +18,15 @@ from typing import Any
 
 import numpy as np
 
-from shared.contract import Event, GripPlan, Message, ReceiverHands, RobotState, decode_for_key, message_type_for_key
+from shared.contract import (
+    GripPlan,
+    HandoverStart,
+    Message,
+    ReceiverHands,
+    RobotState,
+    decode_for_key,
+    message_type_for_key,
+)
 from shared.contract.json_schema import message_schema
 from shared.errors import ContractError
 from shared.recording.reading import load_recording
@@ -128,10 +136,9 @@ class _View:
         spheres = [self._sphere(hand, 0.02, (1.0, 0.2, 0.2)) for hand in (plan.left, plan.right)]
         return SceneUpdate(entities=[SceneEntity(timestamp=stamp, frame_id=WORLD_FRAME, id="grip_targets", spheres=spheres)])
 
-    def on_event(self, event: Event) -> None:
-        detail = event.detail or {}
-        if event.kind == "handover_start" and all(k in detail for k in ("depth_m", "width_m", "height_m")):
-            self.object_size_m = (float(detail["depth_m"]), float(detail["width_m"]), float(detail["height_m"]))
+    def on_start(self, start: HandoverStart) -> None:
+        """The announced object's box, shown at the object's pose from then on."""
+        self.object_size_m = (start.detail.depth_m, start.detail.width_m, start.detail.height_m)
 
     @staticmethod
     def _sphere(position, diameter_m: float, rgb: tuple[float, float, float]):
@@ -198,6 +205,6 @@ def _view_messages(view: _View, message: Message, cell: str, stamp) -> list[tupl
             return [(scene, "scene", view.receiver_scene(frame, stamp))]
         case GripPlan() as plan:
             return [(scene, "scene", view.targets_scene(plan, stamp))]
-        case Event() as event:
-            view.on_event(event)
+        case HandoverStart() as start:
+            view.on_start(start)
     return []

@@ -1,7 +1,7 @@
 """Which stage produced a recorded output, and rebuilding that stage from its configuration.
 
-Each service module owns how its stage is built from a configuration tree
-(``build_stage(tree)`` next to its ``run``), so the check builds exactly what the
+Each service runs the stage its ``shared.stages`` module builds from the
+configuration tree (``hsmm_stage(tree)``, ...), so the check builds exactly what the
 service built. The recorded ``inputs`` of an output name the messages to feed it,
 in the order the service consumed them: the handover start when it changed, the
 state the IK captured the grip from, the newest state, then the stage's own input.
@@ -9,13 +9,19 @@ state the IK captured the grip from, the newest state, then the stage's own inpu
 
 from __future__ import annotations
 
-import importlib
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import Any
 
 from shared.contract import GripPlan, HandsPlan, Message, ReceiverHands, RobotCommand
+from shared.errors import ConfigError
 from shared.stages import EVENT_INPUT, HOLD_INPUT, Stage
+from shared.stages.grip import grip_stage
+from shared.stages.ik import ik_stage
+from shared.stages.planning import baseline_stage, hsmm_stage
+
+BUILDERS: dict[str, Callable[[dict[str, Any]], Stage]] = {
+    "hsmm": hsmm_stage, "baseline": baseline_stage, "grip": grip_stage, "ik": ik_stage}
 
 
 @dataclass(frozen=True)
@@ -39,8 +45,11 @@ STAGES: tuple[StageSpec, ...] = (
 
 
 def build_stage(service: str, tree: dict[str, Any]) -> Stage:
-    """The stage ``services.<service>`` runs with ``tree``."""
-    return importlib.import_module(f"services.{service}").build_stage(tree)
+    """The stage the service named ``service`` runs with ``tree``."""
+    builder = BUILDERS.get(service)
+    if builder is None:
+        raise ConfigError(f"no stage to rebuild for {service!r}; known: {', '.join(sorted(BUILDERS))}")
+    return builder(tree)
 
 
 def feed_order(inputs: dict[str, int], primary_topic: str, event_changed: bool) -> Iterator[str]:

@@ -13,7 +13,7 @@ from abc import ABC, abstractmethod
 from collections.abc import Callable
 from typing import ClassVar
 
-from shared.contract import Event, Message
+from shared.contract import HandoverStart, Message
 
 EVENT_INPUT = "event/handover_start"
 """``inputs`` key of the handover start a stage last restarted on."""
@@ -29,7 +29,7 @@ class Stage(ABC):
     """
 
     INPUTS: ClassVar[tuple[type[Message], ...]]
-    """Message types the stage consumes besides ``event/handover_start``."""
+    """Message types the stage consumes besides ``HandoverStart``."""
     OUTPUT: ClassVar[type[Message]]
 
     def __init__(self) -> None:
@@ -38,7 +38,7 @@ class Stage(ABC):
 
     def on(self, message: Message) -> Message | None:
         """Consume one input; the output it produces, if any (``origin`` already set)."""
-        if isinstance(message, Event):
+        if isinstance(message, HandoverStart):
             self._episode = {EVENT_INPUT: message.seq}
             self.restart(message)
             return None
@@ -49,8 +49,8 @@ class Stage(ABC):
         return {**self._episode, **{topic: seq for topic, seq in seqs.items() if seq is not None}}
 
     @abstractmethod
-    def restart(self, event: Event) -> None:
-        """A new handover started (``event/handover_start``)."""
+    def restart(self, start: HandoverStart) -> None:
+        """A new handover started."""
 
     @abstractmethod
     def receive(self, message: Message) -> Message | None:

@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
-from shared.contract import Event, GripPlan, HandsPlan, Message, RobotState
-from shared.grip import GripStep
+from typing import Any
+
+from shared.config import section
+from shared.contract import GripPlan, HandoverStart, HandsPlan, Message, RobotState
+from shared.grip import GripConfig
+from shared.grip.step import GripStep
 from shared.stages.base import Stage
 
 
@@ -20,7 +24,7 @@ class GripStage(Stage):
         self._reset_seq: int | None = None
         self._needs_reset = True
 
-    def restart(self, event: Event) -> None:
+    def restart(self, start: HandoverStart) -> None:
         self._needs_reset = True
 
     def receive(self, message: Message) -> GripPlan | None:
@@ -45,3 +49,8 @@ class GripStage(Stage):
             origin=message.origin,
             inputs=self.named({HandsPlan.TOPIC: message.seq, RobotState.TOPIC: self._reset_seq}),
         )
+
+
+def grip_stage(tree: dict[str, Any]) -> GripStage:
+    """The grip service's stage for the configuration ``tree``."""
+    return GripStage(GripStep(section(tree, "grip", GripConfig)))

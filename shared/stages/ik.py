@@ -8,9 +8,15 @@ rebuilds it exactly.
 
 from __future__ import annotations
 
-from shared.contract import Event, GripPlan, Message, RobotCommand, RobotState
-from shared.gripper_policy import GripperPolicy
-from shared.kinematics import BimanualIK
+import dataclasses
+from typing import Any
+
+from shared.config import section
+from shared.contract import GripPlan, HandoverStart, Message, RobotCommand, RobotState
+from shared.gripper_policy import GripperConfig, GripperPolicy
+from shared.kinematics import BimanualIK, IkConfig
+from shared.robot import MountConfig
+from shared.runtime import ControlConfig
 from shared.stages.base import HOLD_INPUT, Stage
 
 
@@ -29,7 +35,7 @@ class IkStage(Stage):
         self._state: RobotState | None = None
         self._hold_seq: int | None = None
 
-    def restart(self, event: Event) -> None:
+    def restart(self, start: HandoverStart) -> None:
         self.gripper.reset()
         self.ik.reset()
         self._state, self._hold_seq = None, None
@@ -69,3 +75,11 @@ class IkStage(Stage):
             origin=message.origin,
             inputs=self.named({GripPlan.TOPIC: message.seq, RobotState.TOPIC: state.seq, HOLD_INPUT: self._hold_seq}),
         )
+
+
+def ik_stage(tree: dict[str, Any]) -> IkStage:
+    """The ik service's stage for the configuration ``tree``."""
+    mount = section(tree, "robot", MountConfig)
+    ik = BimanualIK(dataclasses.replace(section(tree, "ik", IkConfig), mount=mount))
+    gripper = GripperPolicy(section(tree, "gripper", GripperConfig))
+    return IkStage(ik, gripper, section(tree, "control", ControlConfig).period_s)

@@ -2,40 +2,56 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from shared.contract import Event, HandsPlan, Message, ReceiverHands, RobotState
-from shared.learning import PlanLimits, Planner, PlannerInput
+from shared.config import REPO_ROOT, section
+from shared.contract import HandoverStart, HandsPlan, Message, ReceiverHands, RobotState
+from shared.planning import Planner, PlannerInput, PlanningConfig, handover_limits
 from shared.stages.base import Stage
 
-LimitsFor = Callable[[dict[str, Any] | None], tuple[PlanLimits, float | None]]
-"""From an ``event/handover_start`` detail: the planner's limits and the receiver's contact x."""
+
+@dataclass(frozen=True)
+class HsmmServiceConfig:
+    """Which trained model the hsmm service runs (relative paths are from the repository root)."""
+
+    model: str = "models/hsmm/default.npz"
+    max_speed_mps: float = 1.2
+
+
+@dataclass(frozen=True)
+class BaselineServiceConfig:
+    """The baseline service's speed limit and how far short of the receiver's hands it stops."""
+
+    speed_limit_mps: float = 0.5
+    standoff_m: float = 0.15
 
 
 class PlanningStage(Stage):
     """``mocap/receiver`` + the newest ``robot/state`` -> ``plan/hands``.
 
-    The planner restarts on every handover start, with limits for the announced
-    object; frames before the first state of a handover produce nothing.
+    The planner restarts on every handover start, with the limits the library builds
+    for the announced object; frames before the first state of a handover produce nothing.
     """
 
     INPUTS = (ReceiverHands, RobotState)
     OUTPUT = HandsPlan
 
-    def __init__(self, controller: str, planner: Planner, limits_for: LimitsFor) -> None:
+    def __init__(self, controller: str, planner: Planner, config: PlanningConfig) -> None:
         super().__init__()
         self.controller = controller
         self.planner = planner
-        self._limits_for = limits_for
+        self._config = config
+        self._base_limits = planner.limits
         self._state: RobotState | None = None
         self._contact_x_m: float | None = None
 
-    def restart(self, event: Event) -> None:
-        self.planner.reset()
-        self.planner.limits, self._contact_x_m = self._limits_for(event.detail)
+    def restart(self, start: HandoverStart) -> None:
+        limits, self._contact_x_m = handover_limits(self._base_limits, start, self._config)
+        self.planner.reset(limits)
         self._state = None
 
     def receive(self, message: Message) -> HandsPlan | None:
@@ -72,3 +88,28 @@ class PlanningStage(Stage):
             origin=message.origin,
             inputs=self.named({ReceiverHands.TOPIC: message.seq, RobotState.TOPIC: state.seq}),
         )
+
+
+def hsmm_stage(tree: dict[str, Any]) -> PlanningStage:
+    """The hsmm service's stage for the configuration ``tree``."""
+    from shared.learning import load_model
+    from shared.planning import HsmmPlanner, plan_limits
+    from shared.runtime import ControlConfig
+
+    config = section(tree, "hsmm", HsmmServiceConfig)
+    path = Path(config.model)
+    model = load_model(path if path.is_absolute() else REPO_ROOT / path)
+    rate_hz = section(tree, "control", ControlConfig).rate_hz
+    planner = HsmmPlanner(model, rate_hz, config.max_speed_mps, limits=plan_limits(tree))
+    return PlanningStage("hsmm", planner, section(tree, "planning", PlanningConfig))
+
+
+def baseline_stage(tree: dict[str, Any]) -> PlanningStage:
+    """The baseline service's stage for the configuration ``tree``."""
+    from shared.planning import BaselinePlanner, plan_limits
+    from shared.runtime import ControlConfig
+
+    config = section(tree, "baseline", BaselineServiceConfig)
+    rate_hz = section(tree, "control", ControlConfig).rate_hz
+    planner = BaselinePlanner(rate_hz, config.speed_limit_mps, config.standoff_m, limits=plan_limits(tree))
+    return PlanningStage("baseline", planner, section(tree, "planning", PlanningConfig))

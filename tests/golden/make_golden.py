@@ -57,7 +57,7 @@ def trim(source: Path, target: Path) -> int:
 def make(name: str, out_dir: Path) -> Path:
     with tempfile.TemporaryDirectory() as scratch:
         raw = Path(scratch) / "raw.mcap"
-        command = [sys.executable, "-m", "shared.cli", "demo", "--handovers", "1", *GOLDENS[name],
+        command = [sys.executable, "-m", "services.cli", "demo", "--handovers", "1", *GOLDENS[name],
                    "--record", str(raw), "--out", str(Path(scratch) / "run"), "--json"]
         subprocess.run(command, cwd=REPO, check=True, stdout=subprocess.DEVNULL)
         target = out_dir / f"{name}.mcap"

@@ -8,7 +8,7 @@ from pathlib import Path
 import msgpack
 import pytest
 
-from shared.cli.app import main
+from services.cli.app import main
 from shared.contract import decode_for_key
 from shared.recording import LoggedSample, McapLog
 from shared.recording.check import check_recording
@@ -159,3 +159,21 @@ def test_a_recording_without_configuration_is_rebuilt_with_the_recorders_and_say
     report = check_recording(path)
     assert report.ok
     assert any("does not say what hsmm ran with" in problem for problem in report.problems)
+
+
+def test_a_model_file_that_changed_since_the_recording_is_named(tmp_path):
+    recording = load_recording(HSMM)
+    path = tmp_path / "other-model.mcap"
+    log = McapLog(path)
+    for name, metadata in recording.metadata.items():
+        if name == "config/hsmm":
+            provenance = json.loads(metadata["json"])
+            provenance["files"]["hsmm.model"]["sha256"] = "0" * 64
+            metadata = {"json": json.dumps(provenance)}
+        log.write_metadata(name, metadata)
+    for sample in recording.samples:
+        log.write(sample)
+    log.close()
+    report = check_recording(path)
+    assert any(problem.startswith("hsmm: hsmm.model = models/hsmm/default.npz has changed since the recording")
+               for problem in report.problems), report.problems

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 from mcap.reader import make_reader
 
-from shared.cli.app import main
+from services.cli.app import main
 from shared.contract import RobotState, decode_for_key
 from shared.recording import LoggedSample, McapLog
 from shared.recording.reading import load_recording

@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from shared.cli.app import json_line
+from services.cli.output import json_line
 
 EXIT_DIVERGED = 1
 
@@ -93,7 +93,7 @@ def live_replay_command(args: argparse.Namespace) -> int:
 
     from shared.bus import BusConfig, open_client_session
     from shared.config import config_from_args
-    from shared.demo.cell import wait_for_services
+    from services.cli.demo.cell import wait_for_services
     from shared.errors import ConfigError
     from shared.recording.live_check import DEFAULT_LIVE_TOLERANCE, live_check, pipeline_services
     from shared.runtime import stop_on_signals
