@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import msgpack
 import pytest
 
@@ -34,3 +36,11 @@ def test_a_late_replay_keeps_stamp_spacing_only_when_asked(keep_spacing):
         assert gaps == pytest.approx([0.02] * 5, abs=1e-9)
     else:
         assert not gaps == pytest.approx([0.02] * 5, abs=1e-6)
+
+
+def test_replay_check_without_sources_only_is_refused_before_touching_the_bus(capsys):
+    from services.cli.app import main
+
+    golden = Path(__file__).resolve().parents[1] / "golden" / "hsmm-clothes.mcap"
+    assert main(["replay", str(golden), "--check", "--connect", "tcp/127.0.0.1:1"]) == 2
+    assert "--check compares live outputs with recorded ones: it needs --sources-only" in capsys.readouterr().err
