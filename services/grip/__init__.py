@@ -18,41 +18,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
-    from shared.config import section
-    from shared.contract import GripPlan, HandoverStart, HandsPlan, RobotState
-    from shared.episode import EpisodeGate
-    from shared.grip import GripConfig
-    from shared.grip.step import GripStep
-    from shared.runtime import service_node
+    from services.stage_loop import run_stage
+    from shared.stages.grip import grip_stage
 
-    step = GripStep(section(tree, "grip", GripConfig))
-    needs_reset = True
-    gate = EpisodeGate()
-    with service_node("grip", tree) as node:
-        node.subscribe(HandsPlan)
-        node.subscribe(RobotState)
-        node.subscribe(HandoverStart)
-        publish = node.publisher(GripPlan)
-        for message in gate.screen(node.messages(), node.counters):
-            match message:
-                case HandoverStart():
-                    needs_reset = True
-                case RobotState(hands=hands) if needs_reset:
-                    step.reset(hands.left, hands.right)
-                    needs_reset = False
-                case HandsPlan() as plan if not needs_reset:
-                    result = step.step(plan.left, plan.right)
-                    publish.put(
-                        GripPlan(
-                            left=result.left.tolist(),
-                            right=result.right.tolist(),
-                            grip=result.grip.tolist(),
-                            status=str(result.status),
-                            phase=plan.phase,
-                            width_error_m=result.width_error_m,
-                        ),
-                        origin=plan.origin,
-                    )
-                case HandsPlan():
-                    node.counters.add("waiting_for_state")
-    return 0
+    return run_stage("grip", grip_stage(tree), tree)

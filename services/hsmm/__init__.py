@@ -3,20 +3,10 @@
 from __future__ import annotations
 
 import argparse
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 HELP = "HSMM + GMR planner: mocap/receiver + robot/state -> plan/hands"
-
-
-@dataclass(frozen=True)
-class HsmmServiceConfig:
-    """Which trained model to run (relative paths are from the repository root)."""
-
-    model: str = "models/hsmm/default.npz"
-    max_speed_mps: float = 1.2
-    transfer_coupling_s: float | None = 0.15
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -24,16 +14,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
-    from services.planning import run_planner
-    from shared.config import REPO_ROOT, section
-    from shared.learning import load_model
-    from shared.planning import HsmmPlanner, plan_limits
-    from shared.runtime import ControlConfig
+    from services.stage_loop import run_stage
+    from shared.config import set_dotted
+    from shared.stages.planning import hsmm_stage
 
-    config = section(tree, "hsmm", HsmmServiceConfig)
-    path = args.model or Path(config.model)
-    model = load_model(path if path.is_absolute() else REPO_ROOT / path)
-    rate_hz = section(tree, "control", ControlConfig).rate_hz
-    planner = HsmmPlanner(model, rate_hz, config.max_speed_mps, limits=plan_limits(tree),
-                          transfer_coupling_s=config.transfer_coupling_s)
-    return run_planner("hsmm", planner, tree)
+    if args.model is not None:  # the tree is what the service announces it ran with
+        set_dotted(tree, "hsmm.model", str(args.model.resolve()))
+    return run_stage("hsmm", hsmm_stage(tree), tree)

@@ -73,7 +73,7 @@ def test_the_service_closure_holds_what_run_imports():
     grip = _reachable("grip")
     assert {"services.launch", "shared.grip.step", "shared.episode"} <= grip
     assert "cvxpy" in _third_party(grip)
-    assert {"services.planning", "shared.planning"} <= _reachable("hsmm")
+    assert {"services.stage_loop", "shared.stages.planning", "shared.planning"} <= _reachable("hsmm")
 
 
 @pytest.mark.parametrize("service", SERVICE_NAMES)

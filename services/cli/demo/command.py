@@ -127,7 +127,7 @@ def human_comparison(tree: dict, controller: str, receiver_demo: Path | None) ->
     from shared.config import REPO_ROOT, section
     from shared.learning import load_model
     from shared.learning.likeness import HumanReference
-    from services.hsmm import HsmmServiceConfig
+    from shared.stages.planning import HsmmServiceConfig
     from services.mocap.sources import first_handover
 
     path = Path(section(tree, "hsmm", HsmmServiceConfig).model)
