@@ -40,7 +40,7 @@ def test_a_golden_recording_rebuilds_bit_for_bit(golden, controller):
 
 @pytest.mark.parametrize(
     ("override", "service"),
-    [("planning.max_accel_mps2=3.0", "hsmm"), ("grip.step_max_m=0.004", "grip"), ("ik.position_weight=50", "ik")],
+    [("planning.max_accel_mps2=3.0", "hsmm"), ("grip.step_max_m=0.0015", "grip"), ("ik.position_weight=50", "ik")],
 )
 def test_a_changed_config_value_fails_and_names_the_stage_it_changes(override, service):
     report = check_recording(HSMM, overrides=[override])
