@@ -1,4 +1,4 @@
-"""IK step time with and without self-collision avoidance, and while holding (relative-pose
+"""IK step time (p50, p99) with and without self-collision avoidance (trimmed capsule pairs), and while holding (relative-pose
 tasks on), same target sequence.
 
 Writes bench/results/ik.json. Run: .venv/bin/python bench/bench_ik.py
@@ -45,7 +45,8 @@ def _run(config: IkConfig, *, holding: bool = False) -> dict[str, float]:
         q = res.q
     ms = np.array(samples) * 1e3
     return {"p50_ms": float(np.percentile(ms, 50)), "p99_ms": float(np.percentile(ms, 99)),
-            "tracking_error_p99_mm": float(np.percentile(errors, 99) * 1e3)}
+            "tracking_error_p99_mm": float(np.percentile(errors, 99) * 1e3),
+            "collision_pairs": ik.model.collision_pair_count if config.self_collisions else 0}
 
 
 def main() -> dict[str, object]:

@@ -65,7 +65,9 @@ class BimanualIK:
 
     def __init__(self, config: IkConfig = IkConfig()) -> None:
         self.config = config
-        self.model = PlacoBimanual(config.mount, with_collisions=config.self_collisions)
+        self.model = PlacoBimanual(
+            config.mount, with_collisions=config.self_collisions, prune_beyond_m=config.self_collision_trigger_m
+        )
         self.limits = self.model.limits
         self._v_max = self.limits.velocity * config.velocity_scale
         self._bases = arm_base_positions(config.mount)
