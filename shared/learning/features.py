@@ -96,8 +96,8 @@ def causal_velocity(x: NDArray[np.float64], rate_hz: float, window: int) -> NDAr
 def distances(giver_mid: NDArray[np.float64], receiver_mid: NDArray[np.float64],
               obj: NDArray[np.float64]) -> NDArray[np.float64]:
     """(..., 3): giver<->receiver hand centres, object<->giver, object<->receiver (m)."""
-    return np.stack([np.linalg.norm(giver_mid - receiver_mid, axis=-1), np.linalg.norm(obj - giver_mid, axis=-1),
-                     np.linalg.norm(obj - receiver_mid, axis=-1)], axis=-1)
+    gaps = np.stack([giver_mid - receiver_mid, obj - giver_mid, obj - receiver_mid], axis=-2)
+    return np.sqrt(np.square(gaps).sum(axis=-1))  # what np.linalg.norm computes, at a third of its per-call cost
 
 
 def mid_transfer_distances(demo: Demonstration) -> NDArray[np.float64]:

@@ -14,6 +14,7 @@ sum over segment starts; this is the full recursion.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -83,12 +84,30 @@ def backward(params: HsmmParams, log_b: NDArray[np.float64], table: DurationTabl
     return log_bstar, log_bend
 
 
+def _logsumexp_rows(x: NDArray[np.float64]) -> NDArray[np.float64]:
+    """log sum exp over axis 0; scipy's generic version costs ~20x more per online step.
+    Falls back to scipy where a column holds no finite value (its answer is -inf)."""
+    peak = x.max(axis=0)
+    if not np.isfinite(peak.sum()):
+        return logsumexp(x, axis=0)
+    return np.log(np.exp(x - peak).sum(axis=0)) + peak
+
+
+def _logsumexp_small(values: list[float]) -> float:
+    """log sum exp of a few floats (one per state) in plain Python: cheaper than any array call.
+    NaN when every value is -inf, like the caller's impossible-observation case."""
+    peak = max(values)
+    return peak + math.log(sum(math.exp(v - peak) for v in values)) if math.isfinite(peak) else math.nan
+
+
 class OnlineForward:
     """One forward step per observation with O(K*D) work and memory, independent of t.
 
-    State: the last D emission log-likelihoods and the last D segment-start messages,
-    held in fixed-size windows (newest first). Values are kept relative to the running
-    log-likelihood, so nothing drifts however long it runs.
+    State: ``base[d]`` = log S_{t-d}(j) + sum_{s=t-d..t} log b_j(y_s) for the last D
+    segment starts (newest first), updated in place each step (shift by one, add the new
+    emission) instead of re-summing the window. Values are kept relative to the running
+    log-likelihood, so nothing drifts however long it runs. The duration pmf and survival
+    tables are stacked so one reduction yields both F_t and A_t.
     """
 
     def __init__(self, params: HsmmParams, rate_hz: float) -> None:
@@ -97,36 +116,32 @@ class OnlineForward:
         self.table = params.duration_table(rate_hz)
         self._log_t = _log_transition(params)
         self._log_pi = _log_init(params)
-        shape = (self.table.max_steps, params.n_states)
-        self._log_b = np.zeros(shape)
-        self._log_s = np.zeros(shape)
+        self._log_end_and_survival = np.stack([self.table.log_pmf, self.table.log_survival], axis=1)  # (D, 2, K)
+        self._base = np.zeros((self.table.max_steps, params.n_states))
         self.reset()
 
     def reset(self) -> None:
         self._seen = 0
         self._next_start = self._log_pi.copy()
+        self._last_c = 0.0
         self.log_likelihood = 0.0
 
     @property
     def state_bytes(self) -> int:
-        return int(self._log_b.nbytes + self._log_s.nbytes + self._next_start.nbytes)
+        return int(self._base.nbytes + self._next_start.nbytes)
 
     def step(self, log_b_t: NDArray[np.float64]) -> NDArray[np.float64]:
         """Consume one (K,) emission log-likelihood; return h_t (K,)."""
-        self._log_b[1:] = self._log_b[:-1]
-        self._log_b[0] = log_b_t
-        self._log_s[1:] = self._log_s[:-1]
-        self._log_s[0] = self._next_start
-        self._seen = min(self._seen + 1, self.table.max_steps)
-        n = self._seen
-        base = self._log_s[:n] + np.cumsum(self._log_b[:n], axis=0)
-        log_end = logsumexp(base + self.table.log_pmf[:n], axis=0)
-        log_occ = logsumexp(base + self.table.log_survival[:n], axis=0)
-        c = float(logsumexp(log_occ))
-        if not np.isfinite(c):  # observation impossible under every state: restart from the prior
+        n = self._seen = min(self._seen + 1, self.table.max_steps)
+        base = self._base[:n]
+        base[1:] = base[:-1] + (log_b_t - self._last_c)  # older starts: rescale by the last step's c
+        base[0] = self._next_start + log_b_t
+        log_end, log_occ = _logsumexp_rows(base[:, None, :] + self._log_end_and_survival[:n])
+        c = _logsumexp_small(log_occ.tolist())
+        if not math.isfinite(c):  # observation impossible under every state: restart from the prior
             self.reset()
             return self.params.init.copy()
         self.log_likelihood += c
-        self._log_b[0] -= c
-        self._next_start = logsumexp((log_end - c)[:, None] + self._log_t, axis=0)
+        self._last_c = c
+        self._next_start = _logsumexp_rows((log_end - c)[:, None] + self._log_t)
         return np.exp(log_occ - c)

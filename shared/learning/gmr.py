@@ -39,5 +39,5 @@ class GmrRegressor:
 
     def predict(self, x_in: NDArray[np.float64], weights: NDArray[np.float64]) -> NDArray[np.float64]:
         """Mixture of conditional means for one input (Din,) with state weights (K,)."""
-        per_state = self.means_out + np.einsum("koi,ki->ko", self.gains, x_in[None, :] - self.means_in)
+        per_state = self.means_out + np.matmul(self.gains, (x_in - self.means_in)[:, :, None])[:, :, 0]
         return weights @ per_state

@@ -95,8 +95,8 @@ class HsmmParams:
         """Gaussian log-densities of (..., D) observations under each state: (..., K)."""
         chol_inv: NDArray[np.float64] = self._chol_inv  # type: ignore[attr-defined]
         diff = np.asarray(x, dtype=float)[..., None, :] - self.means
-        sol = np.einsum("kij,...kj->...ki", chol_inv, diff)
-        return -0.5 * np.sum(sol**2, axis=-1) + self._log_norm  # type: ignore[attr-defined]
+        sol = np.matmul(chol_inv, diff[..., None])  # (..., K, D, 1); matmul is ~2x einsum's speed per step
+        return -0.5 * np.square(sol).sum(axis=(-2, -1)) + self._log_norm  # type: ignore[attr-defined]
 
     def sample(self, rng: np.random.Generator, n_steps: int, rate_hz: float) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
         """Draw (observations (n, D), states (n,)) by sampling state, duration, emissions."""
