@@ -1,4 +1,6 @@
-"""Grip solve time, CVXPY vs closed form, same inputs, with and without binding bounds.
+"""Grip solve time (p50, p99): cvxpy's solve, the same compiled problem solved from its canonical
+data (``direct_solve``), the full step with its closed-form fast path, and the bare formula;
+same inputs, with and without binding bounds.
 
 Writes bench/results/grip.json. Run: .venv/bin/python bench/bench_grip.py
 """
@@ -61,12 +63,16 @@ def main() -> dict[str, object]:
         inputs = _inputs(binding, rng)
         case: dict[str, object] = {"closed_form_formula": _time_closed_form(inputs)}
         for solver in ("CLARABEL", "OSQP"):
-            timing, statuses = _time_step(GripConfig(solver=solver, closed_form_fast_path=False), inputs)
+            config = GripConfig(solver=solver, closed_form_fast_path=False, direct_solve=False)
+            timing, statuses = _time_step(config, inputs)
             case[f"cvxpy_{solver.lower()}"] = {**timing, "statuses": sorted(statuses)}
+        timing, statuses = _time_step(GripConfig(closed_form_fast_path=False), inputs)
+        case["canonical_clarabel"] = {**timing, "statuses": sorted(statuses)}
         timing, statuses = _time_step(GripConfig(), inputs)
         case["grip_step_fast_path"] = {**timing, "statuses": sorted(statuses)}
         clarabel = case["cvxpy_clarabel"]["p50"]  # type: ignore[index]
         case["ratio_cvxpy_clarabel_over_fast_path_p50"] = clarabel / case["grip_step_fast_path"]["p50"]  # type: ignore[index]
+        case["ratio_cvxpy_clarabel_over_canonical_p50"] = clarabel / case["canonical_clarabel"]["p50"]  # type: ignore[index]
         results["binding" if binding else "not_binding"] = case
     write_results("grip", results)
     return results

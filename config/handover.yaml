@@ -35,6 +35,7 @@ grip:                    # the grip-width QP (robot world frame, metres)
   max_rotation_rad: 0.2  # largest turn of the grip vector per cycle
   solver: CLARABEL       # or OSQP
   closed_form_fast_path: true
+  direct_solve: true     # CLARABEL: solve the compiled problem's canonical data directly (cvxpy's answer, ~10x faster)
 
 ik:                      # PlaCo whole-body IK
   position_weight: 100.0

@@ -31,7 +31,8 @@ class GripConfig:
     e.g. a table. ``max_rotation_rad`` caps how far the grip vector turns per cycle;
     it is further capped so the step bound can always follow the turn (see
     docs/robot.md), which keeps a sudden change of predicted direction from making
-    the QP infeasible for ever.
+    the QP infeasible for ever. ``direct_solve`` (Clarabel only) solves the compiled
+    problem's canonical data without cvxpy's per-call work; same answer, ~10x faster.
     """
 
     left_lower_m: Vec3 = (0.15, -0.35, 0.3)
@@ -44,6 +45,7 @@ class GripConfig:
     solver: str = "CLARABEL"
     feasibility_tol_m: float = 1e-6
     closed_form_fast_path: bool = True
+    direct_solve: bool = True
 
     def __post_init__(self) -> None:
         _check_box("left", self.left_lower_m, self.left_upper_m)

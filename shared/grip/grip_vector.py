@@ -9,14 +9,11 @@ neither stretched nor crushed. Among all such rotations we use the minimal one
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 _EPS = 1e-12
-
-
-def _unit(v: np.ndarray) -> np.ndarray | None:
-    norm = float(np.linalg.norm(v))
-    return v / norm if norm > _EPS else None
 
 
 def _any_perpendicular(u: np.ndarray) -> np.ndarray:
@@ -32,6 +29,31 @@ def axis_angle_matrix(axis: np.ndarray, angle_rad: float) -> np.ndarray:
     return np.eye(3) + np.sin(angle_rad) * k + (1.0 - np.cos(angle_rad)) * (k @ k)
 
 
+def _minimal_axis_angle(
+    from_vec: np.ndarray, to_vec: np.ndarray, max_angle_rad: float
+) -> tuple[tuple[float, float, float], float] | None:
+    """Unit axis and (capped) angle of the smallest rotation turning ``from_vec``'s
+    direction toward ``to_vec``'s; None for the identity. Plain floats: on 3-vectors
+    they cost a tenth of numpy's per-call overhead, and this runs every grip cycle."""
+    ax, ay, az = (float(v) for v in from_vec)
+    bx, by, bz = (float(v) for v in to_vec)
+    norm_a, norm_b = math.sqrt(ax * ax + ay * ay + az * az), math.sqrt(bx * bx + by * by + bz * bz)
+    if norm_a <= _EPS or norm_b <= _EPS:
+        return None
+    ax, ay, az, bx, by, bz = ax / norm_a, ay / norm_a, az / norm_a, bx / norm_b, by / norm_b, bz / norm_b
+    cx, cy, cz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+    sin_angle, cos_angle = math.sqrt(cx * cx + cy * cy + cz * cz), ax * bx + ay * by + az * bz
+    angle = math.atan2(sin_angle, cos_angle)
+    if angle < _EPS:
+        return None
+    if sin_angle > 1e-9:
+        axis = (cx / sin_angle, cy / sin_angle, cz / sin_angle)
+    else:
+        px, py, pz = _any_perpendicular(np.array([ax, ay, az]))
+        axis = (float(px), float(py), float(pz))
+    return axis, min(angle, max_angle_rad)
+
+
 def minimal_rotation(
     from_vec: np.ndarray, to_vec: np.ndarray, max_angle_rad: float = np.pi
 ) -> np.ndarray:
@@ -41,16 +63,11 @@ def minimal_rotation(
     follow); antiparallel vectors turn about a deterministic perpendicular axis.
     The angle is capped at ``max_angle_rad`` (the result then points part-way).
     """
-    a, b = _unit(np.asarray(from_vec, float)), _unit(np.asarray(to_vec, float))
-    if a is None or b is None:
+    found = _minimal_axis_angle(np.asarray(from_vec, float), np.asarray(to_vec, float), max_angle_rad)
+    if found is None:
         return np.eye(3)
-    cross = np.cross(a, b)
-    sin_angle, cos_angle = float(np.linalg.norm(cross)), float(np.dot(a, b))
-    angle = float(np.arctan2(sin_angle, cos_angle))
-    if angle < _EPS:
-        return np.eye(3)
-    axis = cross / sin_angle if sin_angle > 1e-9 else _any_perpendicular(a)
-    return axis_angle_matrix(axis, min(angle, max_angle_rad))
+    axis, angle = found
+    return axis_angle_matrix(np.array(axis), angle)
 
 
 def next_grip_vector(
@@ -59,9 +76,21 @@ def next_grip_vector(
     predicted_diff: np.ndarray,
     max_angle_rad: float = np.pi,
 ) -> np.ndarray:
-    """g_i = T_i g_{i-1}, with T_i the minimal rotation optimised_diff_prev -> predicted_diff."""
-    rotation = minimal_rotation(optimised_diff_prev, predicted_diff, max_angle_rad)
-    return rotation @ np.asarray(grip_prev, float)
+    """g_i = T_i g_{i-1}, with T_i the minimal rotation optimised_diff_prev -> predicted_diff
+    (Rodrigues' formula applied to the vector: the same rotation, no matrix built)."""
+    g = np.asarray(grip_prev, float)
+    found = _minimal_axis_angle(optimised_diff_prev, predicted_diff, max_angle_rad)
+    if found is None:
+        return g.copy()
+    (kx, ky, kz), angle = found
+    gx, gy, gz = float(g[0]), float(g[1]), float(g[2])
+    cos_a, sin_a = math.cos(angle), math.sin(angle)
+    along = (kx * gx + ky * gy + kz * gz) * (1.0 - cos_a)
+    return np.array([
+        gx * cos_a + (ky * gz - kz * gy) * sin_a + kx * along,
+        gy * cos_a + (kz * gx - kx * gz) * sin_a + ky * along,
+        gz * cos_a + (kx * gy - ky * gx) * sin_a + kz * along,
+    ])
 
 
 def closed_form_hands(

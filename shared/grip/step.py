@@ -7,6 +7,7 @@ in ``status``; it never raises on input.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from enum import StrEnum
 
@@ -51,7 +52,7 @@ def _as_vec3(value: object) -> np.ndarray | None:
         arr = np.asarray(value, dtype=float).reshape(-1)
     except (TypeError, ValueError):
         return None
-    return arr if arr.shape == (3,) and np.all(np.isfinite(arr)) else None
+    return arr if arr.shape == (3,) and np.isfinite(arr).all() else None
 
 
 class GripStep:
@@ -65,7 +66,7 @@ class GripStep:
             StepBound(config.step_max_m),
             MinHeight(config.z_min_m),
         ]
-        self.qp = GripQp(self.constraints, config.solver)
+        self.qp = GripQp(self.constraints, config.solver, direct=config.direct_solve)
         self._left: np.ndarray | None = None
         self._right: np.ndarray | None = None
         self._grip = np.zeros(3)
@@ -85,10 +86,10 @@ class GripStep:
         """Turn per cycle the step bound can follow: |Δg|_2 = 2|g|sin(θ/2) ≤ 2·step_max."""
         if self._width_m <= 2.0 * self.config.step_max_m:
             return self.config.max_rotation_rad
-        return min(self.config.max_rotation_rad, 2.0 * float(np.arcsin(self.config.step_max_m / self._width_m)))
+        return min(self.config.max_rotation_rad, 2.0 * math.asin(self.config.step_max_m / self._width_m))
 
     def _result(self, left: np.ndarray, right: np.ndarray, status: GripStatus, solver_status: str = "") -> GripResult:
-        width_error = abs(float(np.linalg.norm(left - right)) - self._width_m)
+        width_error = abs(math.dist(left, right) - self._width_m)
         return GripResult(left.copy(), right.copy(), self._grip.copy(), str(status), width_error, solver_status)
 
     def _violation_m(self, left: np.ndarray, right: np.ndarray) -> float:
