@@ -1,9 +1,8 @@
-"""Decoding cost of the contract: our msgpack + validation vs msgspec typed structs.
-
-DESIGN.md suggests msgspec (C-level typed decoding) is worth measuring against
-msgpack plus hand-written validation. Both decode the same RobotState bytes;
-msgspec's struct checks types and shapes-by-annotation but not finiteness or
-fixed lengths, so it does less. Writes bench/results/messages.json.
+"""Decoding cost of the contract (p50, p99 per message): ``decode`` (the typed msgspec path
+generated from the field specs: finiteness, lengths and bounds checked), the field-by-field
+reference path it falls back to, and a hand-written msgspec struct that checks types only
+(no finiteness, no fixed lengths), all on the same RobotState bytes.
+Writes bench/results/messages.json.
 """
 
 from __future__ import annotations
@@ -14,7 +13,10 @@ import time
 
 import msgspec
 
+import numpy as np
+
 from shared.contract import HandPair, ObjectPose, RobotState, decode, encode
+from shared.contract.codec import unpack_map
 from common import write_results
 
 REPEATS = 20_000
@@ -44,11 +46,18 @@ class RobotStateStruct(msgspec.Struct):
     dropped: bool | None = None
 
 
-def _time_per_call_us(function, data: bytes) -> float:
-    started = time.perf_counter()
+def _time_per_call_us(function, data: bytes) -> dict[str, float]:
+    samples = []
     for _ in range(REPEATS):
+        started = time.perf_counter_ns()
         function(data)
-    return (time.perf_counter() - started) / REPEATS * 1e6
+        samples.append(time.perf_counter_ns() - started)
+    us = np.array(samples) / 1e3
+    return {"p50": round(float(np.percentile(us, 50)), 2), "p99": round(float(np.percentile(us, 99)), 2)}
+
+
+def _reference_decode(data: bytes) -> RobotState:
+    return RobotState.from_wire(unpack_map(data))
 
 
 def main() -> None:
@@ -60,12 +69,15 @@ def main() -> None:
     data = encode(message)
     msgspec_decoder = msgspec.msgpack.Decoder(RobotStateStruct)
     assert msgspec_decoder.decode(data).q == list(message.q)
+    assert decode(RobotState, data) == _reference_decode(data) == message
     ours_us = _time_per_call_us(lambda d: decode(RobotState, d), data)
+    reference_us = _time_per_call_us(_reference_decode, data)
     msgspec_us = _time_per_call_us(msgspec_decoder.decode, data)
     results = {
         "message": "RobotState", "bytes": len(data), "repeats": REPEATS,
-        "decode_us": {"contract_msgpack_validated": round(ours_us, 2), "msgspec_struct": round(msgspec_us, 2)},
-        "ratio_contract_over_msgspec": round(ours_us / msgspec_us, 1),
+        "decode_us": {"contract_typed_validated": ours_us, "contract_field_by_field": reference_us,
+                      "msgspec_struct_types_only": msgspec_us},
+        "ratio_contract_over_msgspec_p50": round(ours_us["p50"] / msgspec_us["p50"], 1),
     }
     write_results("messages", results)
     print(json.dumps(results, indent=2))

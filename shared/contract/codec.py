@@ -12,6 +12,7 @@ import msgpack
 
 from shared.contract.keys import message_type_for_key
 from shared.contract.messages import Message, check_version
+from shared.contract.typed import decode_typed
 from shared.errors import ContractError
 
 MAX_MESSAGE_BYTES = 1 << 20
@@ -43,7 +44,12 @@ def unpack_map(data: bytes) -> dict[str, Any]:
 
 
 def decode(message_type: type[M], data: bytes) -> M:
-    """Decode and validate bytes as ``message_type``."""
+    """Decode and validate bytes as ``message_type``: the typed msgspec path first (a few
+    microseconds), the field-by-field path for what it does not accept (and its message)."""
+    if isinstance(data, (bytes, bytearray, memoryview)) and len(data) <= MAX_MESSAGE_BYTES:
+        typed = decode_typed(message_type, data)
+        if typed is not None:
+            return typed
     return message_type.from_wire(unpack_map(data))
 
 

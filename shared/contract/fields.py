@@ -20,6 +20,10 @@ MAX_TEXT_CHARS = 256
 MAX_MAP_ENTRIES = 64
 
 
+def _norm(values: tuple[float, ...]) -> float:
+    return math.hypot(*values)
+
+
 def _is_number(value: Any) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool)
 
@@ -136,10 +140,13 @@ class Probabilities(Vector):
 
     def check(self, name: str, value: Any) -> tuple[float, ...]:
         probabilities = super().check(name, value)
-        total = math.fsum(probabilities)
-        if abs(total - 1.0) > self.tolerance:
-            raise ContractError(f"field '{name}': probabilities sum to {total:.6f}, not 1")
+        if not self.holds(probabilities):
+            raise ContractError(f"field '{name}': probabilities sum to {math.fsum(probabilities):.6f}, not 1")
         return probabilities
+
+    def holds(self, probabilities: tuple[float, ...]) -> bool:
+        """Whether checked entries sum to one within the tolerance."""
+        return abs(math.fsum(probabilities) - 1.0) <= self.tolerance
 
     def describe(self) -> str:
         return f"[{self.length}] probability"
@@ -154,10 +161,13 @@ class UnitQuaternion(Vector):
 
     def check(self, name: str, value: Any) -> tuple[float, ...]:
         quaternion = super().check(name, value)
-        norm = math.sqrt(math.fsum(c * c for c in quaternion))
-        if abs(norm - 1.0) > self.tolerance:
-            raise ContractError(f"field '{name}': quaternion norm {norm:.6f}, not 1")
+        if not self.holds(quaternion):
+            raise ContractError(f"field '{name}': quaternion norm {_norm(quaternion):.6f}, not 1")
         return quaternion
+
+    def holds(self, quaternion: tuple[float, ...]) -> bool:
+        """Whether checked components have unit norm within the tolerance."""
+        return abs(_norm(quaternion) - 1.0) <= self.tolerance
 
     def describe(self) -> str:
         return "[4] unit quaternion"
