@@ -121,7 +121,7 @@ def run_planner(service: str, planner: Planner, tree: dict[str, Any]) -> int:
                             phase=(phase / phase.sum()).tolist(),
                             controller=service,
                         ),
-                        origin=frame.origin,
+                        cause=frame,
                     )
                 case ReceiverHands():
                     node.counters.add("waiting_for_state")

@@ -50,7 +50,7 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
                             phase=plan.phase,
                             width_error_m=result.width_error_m,
                         ),
-                        origin=plan.origin,
+                        cause=plan,
                     )
                 case HandsPlan():
                     node.counters.add("waiting_for_state")

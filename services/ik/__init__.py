@@ -74,7 +74,7 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
                             reached=[result.reached_left, result.reached_right],
                             limited=result.limited,
                         ),
-                        origin=plan.origin,
+                        cause=plan,
                     )
                 case GripPlan():
                     node.counters.add("waiting_for_state")

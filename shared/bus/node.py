@@ -31,6 +31,7 @@ from shared.contract import (
     encode,
     topic_key,
 )
+from shared.contract.fields import MAX_TRACE_STAGES, STAGE_NAME_CHARS
 from shared.errors import ContractError
 
 LOG = logging.getLogger(__name__)
@@ -68,19 +69,38 @@ class Received:
     message: Message
 
 
-class Publisher:
-    """Publishes one message type, filling ``v``, ``seq``, ``stamp`` and ``origin``."""
+_RECEIVED_S = "_bus_received_s"  # set on each decoded message, never on the wire
 
-    def __init__(self, publisher: zenoh.Publisher, counters: Counters | None) -> None:
+
+def received_s(message: Message) -> float | None:
+    """When this node decoded ``message`` (wall clock [s]); None for messages built here."""
+    return getattr(message, _RECEIVED_S, None)
+
+
+class Publisher:
+    """Publishes one message type, filling ``v``, ``seq``, ``stamp``, ``origin`` and ``trace``."""
+
+    def __init__(self, publisher: zenoh.Publisher, counters: Counters | None, stage: str = "") -> None:
         self._publisher = publisher
         self._counters = counters
+        self._stage = stage[:STAGE_NAME_CHARS]
         self._seq = 0
 
-    def put(self, message: M, *, origin: float | None = None) -> M:
-        """Stamp and send; ``origin`` defaults to the new stamp (a source message)."""
+    def put(self, message: M, *, origin: float | None = None, cause: Message | None = None) -> M:
+        """Stamp and send; ``origin`` defaults to the new stamp (a source message).
+
+        ``cause``: the received message this one is computed from. Its ``origin`` is
+        carried on and its ``trace`` extended by this stage's receive and publish times.
+        """
         stamp = time.time()
+        trace = message.trace
+        if cause is not None:
+            origin = cause.origin
+            received = received_s(cause)
+            row = (self._stage, stamp if received is None else received, stamp)
+            trace = ((*(cause.trace or ()), row))[-MAX_TRACE_STAGES:]
         stamped = replace(
-            message, seq=self._seq, stamp=stamp, origin=stamp if origin is None else origin
+            message, seq=self._seq, stamp=stamp, origin=stamp if origin is None else origin, trace=trace
         )
         self._publisher.put(encode(stamped))
         self._seq += 1
@@ -137,7 +157,7 @@ class Node:
 
     def publisher(self, message_type: type[Message], suffix: str | None = None) -> Publisher:
         publisher = Publisher(
-            self.session.declare_publisher(self.key(message_type, suffix)), self.counters
+            self.session.declare_publisher(self.key(message_type, suffix)), self.counters, self.service
         )
         self._publishers.append(publisher)
         return publisher
@@ -192,11 +212,13 @@ class Node:
     def _on_sample(self, message_type: type[Message], sample: zenoh.Sample) -> None:
         key = str(sample.key_expr)
         self.counters.add("received")
+        now_s = time.time()
         try:
             message = decode(message_type, sample.payload.to_bytes())
         except ContractError as error:
             self.report_invalid(f"invalid {message_type.TOPIC}: {str(error).split(':')[0]}", str(error))
             return
+        object.__setattr__(message, _RECEIVED_S, now_s)
         if self.config.max_age_s and time.time() - message.stamp > self.config.max_age_s:
             self.counters.add("dropped_stale")
             return

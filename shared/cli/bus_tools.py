@@ -22,6 +22,8 @@ from shared.contract import (
     message_type_for_key,
 )
 from shared.contract.keys import ALIVE, ROOT
+from shared.contract.trace import stage_latencies
+from shared.cli.latency import TracedCommands, print_stage_table
 from shared.errors import ContractError
 
 
@@ -98,6 +100,7 @@ def list_command(args: argparse.Namespace) -> int:
     subscriber = session.declare_subscriber(
         f"{ROOT}/{bus.cell}/stats/*", lambda s: _collect_stats(stats, s.payload.to_bytes())
     )
+    commands = TracedCommands(session, bus.cell)
     try:
         time.sleep(args.wait)  # stats arrive once a second
         alive = sorted(
@@ -106,13 +109,16 @@ def list_command(args: argparse.Namespace) -> int:
             if reply.ok is not None
         )
     finally:
+        commands.close()
         subscriber.undeclare()
         session.close()
     services = {name: stats.get(name, {}) for name in alive}
+    stages = stage_latencies(commands.messages)
     if args.json:
-        print(json.dumps({"cell": bus.cell, "services": services}))
+        print(json.dumps({"cell": bus.cell, "services": services, "stages": stages}))
     else:
         _print_table(bus.cell, services)
+        print_stage_table(stages)
     return 0
 
 

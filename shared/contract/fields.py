@@ -18,6 +18,8 @@ from shared.errors import ContractError
 
 MAX_TEXT_CHARS = 256
 MAX_MAP_ENTRIES = 64
+MAX_TRACE_STAGES = 16
+STAGE_NAME_CHARS = 32
 
 
 def _norm(values: tuple[float, ...]) -> float:
@@ -224,3 +226,25 @@ class Scalar(FieldSpec):
 
     def describe(self) -> str:
         return "number, bool or str"
+
+
+@dataclass(frozen=True)
+class StageTimes(FieldSpec):
+    """A latency trace: up to ``MAX_TRACE_STAGES`` rows ``[stage, received_s, published_s]``
+    (a short name and two finite wall-clock stamps), oldest stage first."""
+
+    stamp: Real = Real(0.0, 1e12)
+
+    def check(self, name: str, value: Any) -> tuple[tuple[str, float, float], ...]:
+        if not isinstance(value, (list, tuple)) or len(value) > MAX_TRACE_STAGES:
+            raise ContractError(f"field '{name}': expected at most {MAX_TRACE_STAGES} [stage, received_s, published_s] rows")
+        rows = []
+        for i, row in enumerate(value):
+            if not isinstance(row, (list, tuple)) or len(row) != 3:
+                raise ContractError(f"field '{name}[{i}]': expected [stage, received_s, published_s]")
+            stage = Text(STAGE_NAME_CHARS).check(f"{name}[{i}][0]", row[0])
+            rows.append((stage, self.stamp.check(f"{name}[{i}][1]", row[1]), self.stamp.check(f"{name}[{i}][2]", row[2])))
+        return tuple(rows)
+
+    def describe(self) -> str:
+        return f"[<= {MAX_TRACE_STAGES}] [stage, received_s, published_s]"

@@ -20,6 +20,7 @@ from shared.contract.fields import (
     Probabilities,
     Real,
     Scalar,
+    StageTimes,
     Text,
     UnitQuaternion,
     Vector,
@@ -44,7 +45,8 @@ class Message(Record):
     """Common fields of every message.
 
     ``origin`` is the ``stamp`` of the mocap frame this message descends from,
-    carried through every stage so end-to-end latency can be measured anywhere.
+    carried through every stage so end-to-end latency can be measured anywhere;
+    the optional ``trace`` says where along the way the time went.
     """
 
     #: Key below ``handover/<cell>/`` (a trailing ``/*`` takes a suffix, e.g. the service name).
@@ -54,6 +56,12 @@ class Message(Record):
     seq: int = spec(Count(), doc="per-publisher sequence number", default=0)
     stamp: float = spec(_STAMP, doc="sender wall clock [s]", default=0.0)
     origin: float = spec(_STAMP, doc="stamp of the originating mocap frame [s]", default=0.0)
+    trace: tuple[tuple[str, float, float], ...] | None = spec(
+        Optional(StageTimes()),
+        doc="latency trace: each stage that forwards the message appends its name and its receive and "
+            "publish wall clocks [s] (stage time needs no clock agreement)",
+        default=None,
+    )
 
     def __post_init__(self) -> None:
         check_version(self.v)

@@ -22,8 +22,12 @@ def _key(message_type: type[Message]) -> str:
     return f"`handover/<cell>/{topic}`"
 
 
+_COMMON = ("v", "seq", "stamp", "origin")
+
+
 def _fields(message_type: type[Message]) -> list[str]:
-    common = {f.name for f in dataclasses.fields(Message)}
+    """The fields a message adds to the common ones (for ``Message`` itself: its optional ones)."""
+    common = set(_COMMON) if message_type is Message else {f.name for f in dataclasses.fields(Message)}
     rows = []
     for field in dataclasses.fields(message_type):
         if field.name in common:
@@ -43,6 +47,7 @@ def markdown_table() -> str:
         "| key | message | fields beyond `v`, `seq`, `stamp`, `origin` |",
         "|---|---|---|",
     ]
+    lines.append(f"| every key | (all) | {'<br>'.join(_fields(Message))} |")
     for message_type in MESSAGE_TYPES:
         fields = "<br>".join(_fields(message_type))
         lines.append(f"| {_key(message_type)} | {message_type.__name__} | {fields} |")

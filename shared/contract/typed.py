@@ -26,6 +26,8 @@ import msgspec.structs
 
 from shared.contract.fields import (
     MAX_MAP_ENTRIES,
+    MAX_TRACE_STAGES,
+    STAGE_NAME_CHARS,
     Count,
     FieldSpec,
     Flag,
@@ -34,6 +36,7 @@ from shared.contract.fields import (
     Probabilities,
     Real,
     Scalar,
+    StageTimes,
     Text,
     UnitQuaternion,
     Vector,
@@ -74,6 +77,9 @@ def _type_for(spec: FieldSpec) -> Any:
         return _text(spec)
     if isinstance(spec, Scalar):
         return bool | int | _real(Real()) | _text(Text())
+    if isinstance(spec, StageTimes):
+        row = tuple[_text(Text(STAGE_NAME_CHARS)), _real(spec.stamp), _real(spec.stamp)]
+        return Annotated[tuple[row, ...], msgspec.Meta(max_length=MAX_TRACE_STAGES)]
     if isinstance(spec, Mapping):
         return Annotated[dict[_text(Text()), _type_for(spec.value)], msgspec.Meta(max_length=MAX_MAP_ENTRIES)]
     raise TypeError(f"no msgspec type for field spec {type(spec).__name__}; add it to shared.contract.typed")

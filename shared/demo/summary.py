@@ -6,7 +6,8 @@ from typing import Any
 
 import numpy as np
 
-from shared.contract import GripPlan
+from shared.contract import GripPlan, RobotCommand
+from shared.contract.trace import stage_latencies
 from shared.demo.monitor import Trace
 
 MM_PER_M = 1000.0
@@ -42,6 +43,7 @@ def summarize(trace: Trace, *, requested: int, controller: str, recording: str |
         "planned_grip_width_err_mm": _stats(planned_m, MM_PER_M, ("max", "mean")),
         "hand_speed_max_mps": _stats([float(d["hand_speed_max_mps"]) for d in ends], 1.0, ("max", "mean")),
         "latency_ms": _stats(trace.latencies_s, MS_PER_S, ("p50", "p99")),
+        "latency_per_stage": stage_latencies(s.message for s in trace.of(RobotCommand)),
         "recording": recording,
         "per_handover": ends,
         "per_service": dict(sorted(trace.stats.items())),
