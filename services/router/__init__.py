@@ -18,10 +18,13 @@ class RouterConfig:
 
     listen: str = "tcp/127.0.0.1:7447"
     zenoh_config: str = "zenoh/router.json5"
+    mesh: tuple[str, ...] = ()  # other routers to link with: one router per host (docs/topology.md)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--listen", default=None, metavar="ENDPOINT", help="default: router.listen in config")
+    parser.add_argument("--mesh", action="append", default=None, metavar="ENDPOINT",
+                        help="another router to link with (repeatable; default: router.mesh in config)")
 
 
 def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
@@ -37,11 +40,13 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
     listen = args.listen or config.listen
     stop = threading.Event()
     stop_on_signals(stop)
-    session = zenoh.open(
-        zenoh_config(config.zenoh_config, bus.config_dir, listen__endpoints=[listen])
-    )
+    mesh = list(args.mesh if args.mesh is not None else config.mesh)
+    overrides: dict[str, Any] = {"listen__endpoints": [listen]}
+    if mesh:
+        overrides["connect__endpoints"] = mesh
+    session = zenoh.open(zenoh_config(config.zenoh_config, bus.config_dir, **overrides))
     token = session.liveliness().declare_token(alive_key(bus.cell, "router"))
-    LOG.info("router listening on %s (cell %s)", listen, bus.cell)
+    LOG.info("router listening on %s (cell %s)%s", listen, bus.cell, f", linked to {', '.join(mesh)}" if mesh else "")
     try:
         stop.wait()
     finally:

@@ -1,0 +1,61 @@
+"""The lab topology on loopback: two meshed routers stand for two hosts, services split between them."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from shared.bus import BusConfig, Node
+from shared.contract import HandsPlan, RobotCommand, RobotState
+from shared.demo.cell import wait_for_services
+from shared.kinematics import BimanualIK
+from shared.robot import rest_posture
+from tests.conftest import REPO, Processes, free_port, wait_for_port
+from tests.integration.test_robot_services import _state, _wait_for
+
+pytestmark = pytest.mark.integration
+
+
+def _router(listen: str, *mesh: str) -> subprocess.Popen:
+    args = [a for endpoint in mesh for a in ("--mesh", endpoint)]
+    process = subprocess.Popen([sys.executable, "-m", "services.router", "--listen", listen, *args],
+                               cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    wait_for_port(int(listen.rsplit(":", 1)[1]))
+    return process
+
+
+def test_services_on_the_other_router_serve_this_one():
+    host_a, host_b = (f"tcp/127.0.0.1:{free_port()}" for _ in range(2))
+    routers = [_router(host_a)]
+    routers.append(_router(host_b, host_a))  # the second host's router links to the first
+    robot_host = Processes(host_b, cell="meshcell")
+    try:
+        robot_host.service("grip")
+        robot_host.service("ik")
+        ik = BimanualIK()
+        state = _state(rest_posture(), ik)
+        with Node("probe", BusConfig(cell="meshcell", connect=(host_a,))) as node:
+            node.subscribe(RobotCommand)
+            publish_state, publish_plan = node.publisher(RobotState), node.publisher(HandsPlan)
+            wait_for_services(node.session, "meshcell", ["grip", "ik"])  # liveliness crosses the mesh
+            time.sleep(0.5)
+            commands = []
+            for _ in range(10):
+                publish_state.put(state)
+                plan = publish_plan.put(HandsPlan(left=list(state.hands.left), right=list(state.hands.right),
+                                                  phase=[1.0, 0.0, 0.0]))
+                command = _wait_for(node, RobotCommand)
+                assert command.origin == pytest.approx(plan.origin)
+                commands.append(command)
+        assert all([row[0] for row in c.trace] == ["grip", "ik"] for c in commands)
+        assert np.allclose(commands[-1].q, rest_posture(), atol=0.05)  # the arm holds where it is
+    finally:
+        robot_host.stop_all()
+        for router in routers:
+            router.send_signal(signal.SIGTERM)
+            router.wait(timeout=10)
