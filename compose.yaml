@@ -10,6 +10,8 @@
 #   HANDOVER_RUNS  host folder the recorder writes <cell>.mcap into (default ./runs)
 #   HANDOVER_IMAGE image name (default handover:latest)
 
+# Services run in client mode here: each container has its own loopback, so the
+# default peer listener (tcp/127.0.0.1:0) could not be reached from the others (docs/topology.md).
 x-service: &service
   image: ${HANDOVER_IMAGE:-handover:latest}
   build:                  # every service runs the same image; built once, then cached
@@ -41,28 +43,34 @@ services:
 
   sim:
     <<: *service
-    command: ["run", "sim", "--connect", "tcp/router:7447", "--cell", "${HANDOVER_CELL:-cell0}"]
+    command: ["run", "sim", "--connect", "tcp/router:7447", "--cell", "${HANDOVER_CELL:-cell0}",
+              "--set", "bus.zenoh_config=zenoh/service.json5"]
 
   mocap:
     <<: *service
     # Synthetic reactive receiver by default. For a live OptiTrack see docs/docker.md.
-    command: ["run", "mocap", "--connect", "tcp/router:7447", "--cell", "${HANDOVER_CELL:-cell0}"]
+    command: ["run", "mocap", "--connect", "tcp/router:7447", "--cell", "${HANDOVER_CELL:-cell0}",
+              "--set", "bus.zenoh_config=zenoh/service.json5"]
 
   hsmm:
     <<: *service
-    command: ["run", "hsmm", "--connect", "tcp/router:7447", "--cell", "${HANDOVER_CELL:-cell0}"]
+    command: ["run", "hsmm", "--connect", "tcp/router:7447", "--cell", "${HANDOVER_CELL:-cell0}",
+              "--set", "bus.zenoh_config=zenoh/service.json5"]
 
   grip:
     <<: *service
-    command: ["run", "grip", "--connect", "tcp/router:7447", "--cell", "${HANDOVER_CELL:-cell0}"]
+    command: ["run", "grip", "--connect", "tcp/router:7447", "--cell", "${HANDOVER_CELL:-cell0}",
+              "--set", "bus.zenoh_config=zenoh/service.json5"]
 
   ik:
     <<: *service
-    command: ["run", "ik", "--connect", "tcp/router:7447", "--cell", "${HANDOVER_CELL:-cell0}"]
+    command: ["run", "ik", "--connect", "tcp/router:7447", "--cell", "${HANDOVER_CELL:-cell0}",
+              "--set", "bus.zenoh_config=zenoh/service.json5"]
 
   recorder:
     <<: *service
     command: ["run", "recorder", "--connect", "tcp/router:7447", "--cell", "${HANDOVER_CELL:-cell0}",
+              "--set", "bus.zenoh_config=zenoh/service.json5",
               "--out", "/app/runs/${HANDOVER_CELL:-cell0}.mcap"]
     # Starts as root only to adopt the owner of the mounted folder, then drops to it
     # (docker/entrypoint.sh): recordings belong to whoever owns ./runs on the host.

@@ -6,7 +6,7 @@ cell: cell0
 
 bus:
   connect: [tcp/127.0.0.1:7447]
-  zenoh_config: zenoh/service.json5   # relative to this folder
+  zenoh_config: zenoh/service-peer.json5   # relative to this folder; zenoh/service.json5: client mode (docs/topology.md)
   stats_period_s: 1.0                 # handover/<cell>/stats/<service> period
   max_age_s: 1.0                      # older messages are dropped as stale (0 disables)
   inbox_depth: 64                     # newest messages kept per service
@@ -15,6 +15,7 @@ bus:
 router:
   listen: tcp/127.0.0.1:7447
   zenoh_config: zenoh/router.json5
+  mesh: []               # other routers to link with, e.g. [tcp/10.0.0.2:7447]: one router per host (docs/topology.md)
 
 control:
   rate_hz: 50.0          # mocap frames, plans, IK commands and sim state per second
