@@ -27,7 +27,7 @@ sys.path.insert(0, str(ROOT))
 from shared.bus import BusConfig, open_client_session  # noqa: E402
 from shared.contract import RobotCommand, ServiceStats, decode  # noqa: E402
 from shared.contract.trace import stage_latencies  # noqa: E402
-from shared.demo.cell import LocalCell  # noqa: E402
+from services.cli.demo.cell import LocalCell  # noqa: E402
 
 SERVICES = ("mocap", "hsmm", "grip", "ik")
 RELAYS = 4

@@ -12,7 +12,7 @@ import pytest
 
 from shared.bus import BusConfig, Node
 from shared.contract import HandsPlan, RobotCommand, RobotState
-from shared.demo.cell import wait_for_services
+from services.cli.demo.cell import wait_for_services
 from shared.kinematics import BimanualIK
 from shared.robot import rest_posture
 from tests.conftest import REPO, Processes, free_port, wait_for_port

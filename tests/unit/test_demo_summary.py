@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from shared.contract import Event, GripPlan
-from shared.demo.monitor import Seen, Trace
-from shared.demo.summary import summarize
+from shared.contract import GripPlan, HandoverEnd
+from shared.monitoring.monitor import Seen, Trace
+from shared.monitoring.summary import summarize
 
 
 def _end(index: int, outcome: str, max_m: float, mean_m: float, speed_mps: float = 0.3) -> Seen:
@@ -13,12 +13,12 @@ def _end(index: int, outcome: str, max_m: float, mean_m: float, speed_mps: float
               "dropped": outcome == "dropped", "duration_s": 3.0,
               "robot_hold_width_error_max_m": max_m, "robot_hold_width_error_mean_m": mean_m,
               "hand_speed_max_mps": speed_mps}
-    return Seen(0.0, Event(kind="handover_end", detail=detail))
+    return Seen(0.0, HandoverEnd(detail=detail))
 
 
 def test_summary_counts_outcomes_and_converts_units():
     trace = Trace()
-    trace.messages["Event"] = [
+    trace.messages["HandoverEnd"] = [
         _end(0, "succeeded", 0.0004, 0.0001),
         _end(1, "dropped", 0.002, 0.001),
         _end(2, "timed_out", 0.0001, 0.0001, speed_mps=0.0),
@@ -46,7 +46,7 @@ def test_summary_of_a_run_that_saw_nothing_has_nulls_not_zeros():
 
 def test_report_speeds_use_message_stamps_and_skip_handover_resets():
     from shared.contract import ReceiverHands
-    from shared.demo.report import _speeds_mps
+    from shared.monitoring.report import _speeds_mps
 
     def frame(stamp_s: float, x_m: float, received_s: float) -> Seen:
         return Seen(received_s, ReceiverHands(left=[x_m, 0, 1], right=[x_m, 0.3, 1], stamp=stamp_s, origin=stamp_s))

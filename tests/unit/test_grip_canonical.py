@@ -5,7 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from shared.grip import GripConfig, GripQp, GripStep
+from shared.grip import GripConfig
+from shared.grip.qp import GripQp
+from shared.grip.step import GripStep
 
 LEFT0 = np.array([0.40, 0.18, 0.95])
 RIGHT0 = np.array([0.40, -0.18, 0.95])

@@ -23,7 +23,7 @@ from shared.contract import (
 )
 from shared.contract.keys import ALIVE, ROOT
 from shared.contract.trace import stage_latencies
-from shared.cli.latency import TracedCommands, print_stage_table
+from services.cli.latency import TracedCommands, print_stage_table
 from shared.errors import ContractError
 
 
