@@ -10,6 +10,8 @@ import argparse
 import json
 
 from cellrun import run
+
+from services.cli.demo.cell import CellError
 from common import write_results
 
 
@@ -20,16 +22,21 @@ def main() -> None:
     parser.add_argument("--rate", type=float, default=120.0)
     parser.add_argument("--mode", default="client", choices=["client", "peer"])
     args = parser.parse_args()
-    rows = []
+    rows: list[dict[str, object]] = []
+    results = {"rate_hz": args.rate, "mode": args.mode, "duration_s": args.duration, "rows": rows}
     for n in args.cells:
-        case = run(cells=n, rate_hz=args.rate, duration_s=args.duration, mode=args.mode)
+        try:
+            case = run(cells=n, rate_hz=args.rate, duration_s=args.duration, mode=args.mode, startup_s=60.0 + 30.0 * n)
+        except CellError as error:  # the machine could not even start N cells: that is the answer for N
+            rows.append({"cells": n, "failed": str(error).splitlines()[0]})
+            write_results("cells", results)
+            continue
         drops = {k: sum(c["drops"][k] for c in case["per_cell"].values()) for k in next(iter(case["per_cell"].values()))["drops"]}
         rows.append({"cells": n, "end_to_end_ms": case["end_to_end_ms"], "floor_ms": case["floor_ms"],
                      "drops_total": drops, "commands_per_cell": {k: c["commands"] for k, c in case["per_cell"].items()},
                      "expected_commands_per_cell": case["expected_commands_per_cell"],
                      "per_stage_cell0": case["per_cell"].get("cell0", {}).get("per_stage")})
-    results = {"rate_hz": args.rate, "mode": args.mode, "duration_s": args.duration, "rows": rows}
-    write_results("cells", results)
+        write_results("cells", results)  # after each N: a later N that fails keeps the earlier rows
     print(json.dumps(results, indent=2))
 
 

@@ -60,6 +60,7 @@ class Observer:
         self.cells: dict[str, _CellSeen] = {}
         self.floor_s: list[float] = []
         self.recording = False
+        self.closed = False  # callbacks still in flight while closing return at once
         self._lock = threading.Lock()
         self._subscribers = [
             self.session.declare_subscriber("handover/*/robot/command", self._on_command),
@@ -72,7 +73,9 @@ class Observer:
 
     def _on_command(self, sample) -> None:  # type: ignore[no-untyped-def]
         now_s = time.time()
-        message = decode(RobotCommand, sample.payload.to_bytes())
+        if self.closed:
+            return
+        message = decode(RobotCommand, bytes(sample.payload))
         with self._lock:
             seen = self._cell(str(sample.key_expr))
             seen.seqs.append(message.seq)
@@ -81,18 +84,21 @@ class Observer:
                 seen.commands.append(message)
 
     def _on_stats(self, sample) -> None:  # type: ignore[no-untyped-def]
-        message = decode(ServiceStats, sample.payload.to_bytes())
+        if self.closed:
+            return
+        message = decode(ServiceStats, bytes(sample.payload))
         with self._lock:
             self._cell(str(sample.key_expr)).stats[message.service] = message.counters
 
     def _on_floor(self, sample) -> None:  # type: ignore[no-untyped-def]
         now_s = time.time()
-        stamp = msgpack.unpackb(sample.payload.to_bytes())["stamp"]
+        stamp = msgpack.unpackb(bytes(sample.payload))["stamp"]
         if self.recording:
             with self._lock:
                 self.floor_s.append(now_s - stamp)
 
     def close(self) -> None:
+        self.closed = True
         for subscriber in self._subscribers:
             subscriber.undeclare()
         self.session.close()
@@ -114,8 +120,9 @@ def _drops(seen: _CellSeen) -> dict[str, int]:
     return totals
 
 
-def run(*, cells: int, rate_hz: float, duration_s: float, mode: str) -> dict[str, object]:
-    """Start ``cells`` full pipelines on one router, measure for ``duration_s`` after warm-up."""
+def run(*, cells: int, rate_hz: float, duration_s: float, mode: str, startup_s: float = 90.0) -> dict[str, object]:
+    """Start ``cells`` full pipelines on one router, measure for ``duration_s`` after warm-up.
+    Raises ``CellError`` when a service does not come up within ``startup_s``."""
     overrides = ("--set", f"control.rate_hz={rate_hz:g}", "--set", f"bus.zenoh_config={MODES[mode]}")
     with tempfile.TemporaryDirectory() as tmp:
         first = LocalCell(log_dir=Path(tmp) / "cell0", cell="cell0", extra_args=overrides)
@@ -131,11 +138,11 @@ def run(*, cells: int, rate_hz: float, duration_s: float, mode: str) -> dict[str
                 for name in SERVICES:
                     cell.start(name)
             for cell in running:
-                cell.wait_until_alive(observer.session, list(SERVICES))
+                cell.wait_until_alive(observer.session, list(SERVICES), timeout_s=startup_s)
             for cell in running:
                 cell.start("sim")
             for cell in running:
-                cell.wait_until_alive(observer.session, ["sim"])
+                cell.wait_until_alive(observer.session, ["sim"], timeout_s=startup_s)
             floor = _start_floor(first.endpoint, mode, "bench/floor", rate_hz)
             time.sleep(WARMUP_S)
             observer.recording = True

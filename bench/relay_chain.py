@@ -48,7 +48,10 @@ def main() -> None:
             publisher = session.declare_publisher(f"{prefix}/{index + 1}")
 
             def forward(sample: zenoh.Sample) -> None:
-                publisher.put(msgpack.packb(msgpack.unpackb(sample.payload.to_bytes())))
+                try:
+                    publisher.put(msgpack.packb(msgpack.unpackb(sample.payload.to_bytes())))
+                except zenoh.ZError:  # a sample still in flight while the session closes
+                    pass
 
             subscriber = session.declare_subscriber(f"{prefix}/{index}", forward)
             stop.wait()
