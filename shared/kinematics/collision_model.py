@@ -149,7 +149,7 @@ def reach_bound(model: pin.Model, data: pin.Data, obj: pin.GeometryObject) -> Re
     first = chain[-1]
     if any(model.joints[j].shortname() not in _REVOLUTE_JOINTS + _PRISMATIC_JOINTS for j in chain):
         return None
-    origin = data.oMi[first].translation
+    origin = (data.oMi[model.parents[first]] * model.jointPlacements[first]).translation  # before its own motion
     if len(chain) == 1 and model.joints[first].shortname() in _AXIS:
         axis = data.oMi[first].rotation @ _AXIS[model.joints[first].shortname()]
         ends = [placement.act(e) - origin for e in (end1, end2)]
