@@ -21,6 +21,6 @@ def run_stage(service: str, stage: Stage, tree: dict[str, Any]) -> int:
         stage.count = node.counters.add
         for message in gate.screen(node.messages(), node.counters):
             output = stage.on(message)
-            if output is not None:
-                publish.put(output, origin=output.origin)
+            if output is not None:  # the input it was computed from carries origin and trace on
+                publish.put(output, cause=message)
     return 0
