@@ -10,6 +10,7 @@ import dataclasses
 from typing import Any
 
 from shared.contract.fields import (
+    MAX_TRACE_STAGES,
     Count,
     FieldSpec,
     Flag,
@@ -17,6 +18,7 @@ from shared.contract.fields import (
     Mapping,
     Real,
     Scalar,
+    StageTimes,
     Text,
     Vector,
 )
@@ -47,6 +49,10 @@ def field_schema(spec: FieldSpec) -> dict[str, Any]:
         return {"type": "string", "maxLength": spec.max_chars}
     if isinstance(spec, Scalar):
         return {"type": ["number", "boolean", "string"]}
+    if isinstance(spec, StageTimes):
+        row = {"type": "array", "prefixItems": [{"type": "string"}, {"type": "number"}, {"type": "number"}],
+               "minItems": 3, "maxItems": 3}
+        return {"type": "array", "items": row, "maxItems": MAX_TRACE_STAGES}
     raise TypeError(f"no JSON Schema for field spec {type(spec).__name__}")
 
 

@@ -1,6 +1,7 @@
 """Comparing a recorded output with a rebuilt (or live) one, and summing up a stage's differences.
 
-Every field beyond ``v``, ``seq`` and ``stamp`` is compared: numbers and
+Every field beyond ``v``, ``seq``, ``stamp`` and ``trace`` (wall clocks of the bus, not of the
+stage's computation) is compared: numbers and
 booleans by absolute difference (a bool as 0/1), strings and structure by
 equality (a mismatch is an infinite difference), so one number per message says
 how far apart the two are and which field it was.
@@ -16,7 +17,7 @@ import numpy as np
 
 from shared.contract import Message
 
-IGNORED_FIELDS = ("v", "seq", "stamp")
+IGNORED_FIELDS = ("v", "seq", "stamp", "trace")
 
 
 def _difference(a: Any, b: Any) -> float:
