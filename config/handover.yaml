@@ -11,10 +11,13 @@ bus:
   max_age_s: 1.0                      # older messages are dropped as stale (0 disables)
   inbox_depth: 64                     # newest messages kept per service
   connect_wait_s: 30.0                # services wait this long for the router at start
+  credentials: null                   # user:password file for a secured router (docs/security.md)
 
 router:
   listen: tcp/127.0.0.1:7447
-  zenoh_config: zenoh/router.json5
+  zenoh_config: zenoh/router.json5    # the open router (no users_file)
+  users_file: null                    # user:password dictionary: secures the router (--users)
+  secured_zenoh_config: zenoh/router-secured.json5   # its login and access control, with users_file
 
 control:
   rate_hz: 50.0          # mocap frames, plans, IK commands and sim state per second

@@ -26,6 +26,7 @@ DEFAULT_CONFIG_FILE = REPO_ROOT / "config" / "handover.yaml"
 ENV_CONFIG = "HANDOVER_CONFIG"
 ENV_CONNECT = "HANDOVER_CONNECT"
 ENV_CELL = "HANDOVER_CELL"
+ENV_CREDENTIALS = "HANDOVER_CREDENTIALS"
 
 T = TypeVar("T")
 
@@ -56,6 +57,10 @@ def add_config_args(parser: argparse.ArgumentParser, *, networked: bool = True) 
         parser.add_argument(
             "--cell", default=None, help=f"robot cell name (default: ${ENV_CELL} or config)"
         )
+        parser.add_argument(
+            "--credentials", default=None, metavar="FILE",
+            help=f"user:password file for a secured router (default: ${ENV_CREDENTIALS} or bus.credentials)",
+        )
 
 
 def load_config(
@@ -63,6 +68,7 @@ def load_config(
     *,
     connect: str | None = None,
     cell: str | None = None,
+    credentials: str | None = None,
     overrides: typing.Sequence[str] = (),
     environ: typing.Mapping[str, str] | None = None,
 ) -> dict[str, Any]:
@@ -73,10 +79,13 @@ def load_config(
     tree["config_dir"] = str(file.resolve().parent)
     connect = connect or environ.get(ENV_CONNECT)
     cell = cell or environ.get(ENV_CELL)
+    credentials = credentials or environ.get(ENV_CREDENTIALS)
     if connect:
         set_dotted(tree, "bus.connect", [connect])
     if cell:
         set_dotted(tree, "cell", cell)
+    if credentials:
+        set_dotted(tree, "bus.credentials", credentials)
     for override in overrides:
         key, separator, value = override.partition("=")
         if not separator or not key:
@@ -91,6 +100,7 @@ def config_from_args(args: argparse.Namespace) -> dict[str, Any]:
         args.config,
         connect=getattr(args, "connect", None),
         cell=getattr(args, "cell", None),
+        credentials=getattr(args, "credentials", None),
         overrides=args.overrides,
     )
 

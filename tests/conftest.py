@@ -32,6 +32,15 @@ def wait_for_port(port: int, timeout_s: float = 10.0) -> None:
     raise TimeoutError(f"nothing listens on 127.0.0.1:{port} after {timeout_s} s")
 
 
+def wait_for(predicate, timeout_s: float, what: str) -> None:
+    """Poll ``predicate`` until true; fail naming ``what`` after ``timeout_s``."""
+    deadline = time.monotonic() + timeout_s
+    while not predicate():
+        if time.monotonic() > deadline:
+            raise AssertionError(f"timed out waiting for {what}")
+        time.sleep(0.2)
+
+
 def run_cli(*args: str, timeout_s: float = 120.0) -> subprocess.CompletedProcess:
     """Run ``handover ARGS`` (no bus flags added) to completion."""
     return subprocess.run([sys.executable, "-m", "shared.cli", *args], cwd=REPO,

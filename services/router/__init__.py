@@ -1,4 +1,10 @@
-"""The cell's Zenoh router: every service connects to it."""
+"""The cell's Zenoh router: every service connects to it.
+
+Open by default (the loopback demo and tests). With ``--users FILE``
+(``router.users_file``) it is secured: only identities in that dictionary may
+connect and ``router.secured_zenoh_config``'s access control says what each may
+publish (docs/security.md).
+"""
 
 from __future__ import annotations
 
@@ -14,20 +20,29 @@ LOG = logging.getLogger("handover.router")
 
 @dataclass(frozen=True)
 class RouterConfig:
-    """Where the router listens and which Zenoh file configures it (access control goes there)."""
+    """Where the router listens and which Zenoh file configures it.
+
+    ``users_file`` (a ``user:password`` dictionary from ``handover secrets``) secures
+    the router: the Zenoh file is then ``secured_zenoh_config``, whose access control
+    says what each user may publish.
+    """
 
     listen: str = "tcp/127.0.0.1:7447"
     zenoh_config: str = "zenoh/router.json5"
+    users_file: str | None = None
+    secured_zenoh_config: str = "zenoh/router-secured.json5"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--listen", default=None, metavar="ENDPOINT", help="default: router.listen in config")
+    parser.add_argument("--users", default=None, metavar="FILE",
+                        help="secure the router with this user:password dictionary (router.users_file)")
 
 
 def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
     import zenoh
 
-    from shared.bus import BusConfig, zenoh_config
+    from shared.bus import BusConfig
     from shared.config import section
     from shared.contract import alive_key
     from shared.runtime import stop_on_signals
@@ -35,16 +50,40 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
     config = section(tree, "router", RouterConfig)
     bus = BusConfig.from_tree(tree)
     listen = args.listen or config.listen
+    users_file = args.users or config.users_file
     stop = threading.Event()
     stop_on_signals(stop)
-    session = zenoh.open(
-        zenoh_config(config.zenoh_config, bus.config_dir, listen__endpoints=[listen])
-    )
+    session = zenoh.open(_zenoh_config(config, bus.config_dir, listen, users_file))
     token = session.liveliness().declare_token(alive_key(bus.cell, "router"))
-    LOG.info("router listening on %s (cell %s)", listen, bus.cell)
+    if users_file is None:
+        LOG.warning("router listening on %s (cell %s) is OPEN: no login, no access control; any "
+                    "process that reaches it may command the robot (--users secures it, "
+                    "docs/security.md)", listen, bus.cell)
+    else:
+        LOG.info("router listening on %s (cell %s), secured: identities from %s, access control "
+                 "from %s", listen, bus.cell, users_file, config.secured_zenoh_config)
     try:
         stop.wait()
     finally:
         token.undeclare()
         session.close()
     return 0
+
+
+def _zenoh_config(config: RouterConfig, config_dir: str, listen: str, users_file: str | None):
+    """The open router's Zenoh configuration, or the secured one logging in from ``users_file``."""
+    from pathlib import Path
+
+    from shared.bus import zenoh_config
+    from shared.errors import ConfigError
+
+    if users_file is None:
+        return zenoh_config(config.zenoh_config, config_dir, listen__endpoints=[listen])
+    if not Path(users_file).is_file():
+        raise ConfigError(f"router users file {users_file} not found (make it with `handover secrets`)")
+    secured = zenoh_config(config.secured_zenoh_config, config_dir, listen__endpoints=[listen],
+                           transport__auth__usrpwd__dictionary_file=str(Path(users_file).resolve()))
+    if secured.get_json("access_control/enabled") != "true":
+        raise ConfigError(f"{config.secured_zenoh_config} must enable access_control: a login "
+                          "without it lets every identity publish everything")
+    return secured

@@ -15,6 +15,7 @@ from typing import Any
 
 import zenoh
 
+from shared.bus.credentials import read_credentials
 from shared.config import REPO_ROOT, build
 from shared.contract import check_name
 from shared.errors import ConfigError
@@ -34,6 +35,7 @@ class BusConfig:
     stats_period_s: float = 1.0
     max_age_s: float = 1.0
     inbox_depth: int = 64
+    credentials: str | None = None  # user:password file for a secured router (credentials.py)
 
     def __post_init__(self) -> None:
         try:
@@ -84,18 +86,22 @@ def open_client_session(config: BusConfig, *, wait_s: float = 0.0) -> zenoh.Sess
     """
     for endpoint in config.connect:
         _check_endpoint(endpoint)
+    identity = None if config.credentials is None else read_credentials(config.credentials)
     deadline = time.monotonic() + wait_s
     while True:
         zconfig = zenoh_config(
             config.zenoh_config, config.config_dir, connect__endpoints=list(config.connect)
         )
+        if identity is not None:
+            identity.apply(zconfig)
         try:
             return zenoh.open(zconfig)
         except zenoh.ZError as error:
             if time.monotonic() >= deadline:
                 raise ConfigError(
                     f"cannot reach the Zenoh router at {', '.join(config.connect)}: "
-                    f"{str(error).split(' at ')[0]}; is `handover run router` running?"
+                    f"{str(error).split(' at ')[0]}; is `handover run router` running"
+                    + ("?" if identity is None else f", and does it know the identity {identity.user!r}?")
                 ) from None
             LOG.info("waiting for the router at %s", ", ".join(config.connect))
             time.sleep(0.5)

@@ -68,6 +68,7 @@ def demo_command(args: argparse.Namespace) -> int:
     monitor = session = None
     try:
         cell.start_router()
+        print(OPEN_BUS_NOTE.format(endpoint=cell.endpoint), file=sys.stderr)
         session = open_client_session(BusConfig.from_tree({**tree, "cell": cell.cell, "bus": {
             **(tree.get("bus") or {}), "connect": [cell.endpoint]}}))
         monitor = CellMonitor(session, cell.cell)
@@ -114,6 +115,10 @@ def demo_command(args: argparse.Namespace) -> int:
     return 0
 
 
+OPEN_BUS_NOTE = ("bus: {endpoint} is OPEN (no login, no access control; loopback only); "
+                 "`docker compose up` runs a secured bus, see docs/security.md")
+
+
 def _interrupt(signum: int, frame: object) -> None:
     signal.signal(signal.SIGTERM, signal.SIG_IGN)  # a second one must not cut the cleanup short
     raise KeyboardInterrupt
@@ -137,3 +142,4 @@ def _print_table(summary: dict) -> None:
     print(f"summary: {summary['run_folder']}/summary.json   report: {summary['report']}")
     if summary["recording"]:
         print(f"recording: {summary['recording']}")
+    print(OPEN_BUS_NOTE.format(endpoint="the demo's loopback router"))

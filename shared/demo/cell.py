@@ -51,16 +51,23 @@ def free_tcp_endpoint() -> str:
 
 @dataclass
 class LocalCell:
-    """Starts services with ``python -m services.<name>`` against one router."""
+    """Starts services with ``python -m services.<name>`` against one router.
+
+    With ``secrets_dir`` (from ``handover secrets``) the cell is secured the way compose
+    runs it: the router logs sessions in from its ``users.txt`` and each service uses
+    the identity of its own name.
+    """
 
     log_dir: Path
     cell: str = "demo"
     endpoint: str = field(default_factory=free_tcp_endpoint)
     extra_args: tuple[str, ...] = ()
     processes: dict[str, subprocess.Popen] = field(default_factory=dict)
+    secrets_dir: Path | None = None
 
     def start_router(self) -> None:
-        self._spawn("router", ["--listen", self.endpoint])
+        users = [] if self.secrets_dir is None else ["--users", str(self.secrets_dir / "users.txt")]
+        self._spawn("router", ["--listen", self.endpoint, *users])
         host, port = self.endpoint.split("/", 1)[1].rsplit(":", 1)
         deadline = time.monotonic() + 15.0
         while time.monotonic() < deadline:
@@ -72,7 +79,8 @@ class LocalCell:
         raise CellError(f"the router did not listen on {self.endpoint} within 15 s")
 
     def start(self, name: str, *args: str) -> None:
-        self._spawn(name, ["--connect", self.endpoint, "--cell", self.cell, *self.extra_args, *args])
+        identity = [] if self.secrets_dir is None else ["--credentials", str(self.secrets_dir / f"{name}.cred")]
+        self._spawn(name, ["--connect", self.endpoint, "--cell", self.cell, *identity, *self.extra_args, *args])
 
     def _spawn(self, name: str, args: list[str]) -> None:
         self.log_dir.mkdir(parents=True, exist_ok=True)

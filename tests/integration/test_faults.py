@@ -13,16 +13,12 @@ from shared.contract import ReceiverHands, RobotCommand, RobotState
 from shared.demo.cell import LocalCell
 from shared.demo.monitor import CellMonitor
 from shared.robot import arm_joint_limits, bimanual_urdf
+from tests.conftest import wait_for
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
 
 
-def _wait(predicate, timeout_s: float, what: str) -> None:
-    deadline = time.monotonic() + timeout_s
-    while not predicate():
-        if time.monotonic() > deadline:
-            raise AssertionError(f"timed out waiting for {what}")
-        time.sleep(0.2)
+_wait = wait_for
 
 
 def test_robot_holds_the_object_still_when_mocap_dies(tmp_path):
