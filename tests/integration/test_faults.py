@@ -18,9 +18,6 @@ from tests.conftest import wait_for
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
 
 
-_wait = wait_for
-
-
 def test_robot_holds_the_object_still_when_mocap_dies(tmp_path):
     cell = LocalCell(log_dir=tmp_path)
     cell.start_router()
@@ -36,7 +33,7 @@ def test_robot_holds_the_object_still_when_mocap_dies(tmp_path):
                     and frames[-1].message.phase == "reach" and all(states[-1].message.held_by_robot)
                     and not any(states[-1].message.held_by_receiver))
 
-        _wait(mid_reach, 90, "the robot moving toward a reaching receiver")
+        wait_for(mid_reach, 90, "the robot moving toward a reaching receiver")
         cell.processes["mocap"].send_signal(signal.SIGKILL)
         killed_s = time.time()
         time.sleep(4.0)

@@ -32,7 +32,7 @@ from shared.contract import (
 )
 from shared.demo.cell import LocalCell
 from shared.demo.monitor import CellMonitor
-from tests.conftest import run_cli, wait_for as _wait
+from tests.conftest import run_cli, wait_for
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
 
@@ -86,7 +86,7 @@ def test_only_the_cells_identities_publish_and_the_robot_obeys_no_one_else(tmp_p
     try:
         cell.start("sim", "--objects", "book")
         cell.wait_until_alive(observer, ["sim"])
-        _wait(lambda: len(monitor.trace.of(RobotState)) > 20, 30, "robot states")
+        wait_for(lambda: len(monitor.trace.of(RobotState)) > 20, 30, "robot states")
         q_before = np.array(monitor.trace.of(RobotState)[-1].message.q)
         target = (q_before + 0.5).tolist()
         messages = _intruder_messages(cell.cell, target)
@@ -120,7 +120,7 @@ def test_only_the_cells_identities_publish_and_the_robot_obeys_no_one_else(tmp_p
         # The cell's own identities: the pipeline runs and the observer sees it.
         for name in ("mocap", "hsmm", "grip", "ik"):
             cell.start(name)
-        _wait(lambda: len(monitor.trace.of(RobotCommand)) > 30, 90, "commands from ik")
+        wait_for(lambda: len(monitor.trace.of(RobotCommand)) > 30, 90, "commands from ik")
         # The observer's own identity, from a session of its own (a session delivers its own
         # puts to its own subscribers without the router), declares a publisher: still nothing.
         second = _session(cell.endpoint, read_credentials(secrets / "observer.cred"))
