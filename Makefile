@@ -7,7 +7,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 PYTEST_ARGS ?=
 
-.PHONY: venv demo test bench clean
+.PHONY: venv demo test bench clean secrets
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -29,6 +29,11 @@ test: $(STAMP)
 bench: $(STAMP)
 	for script in bench/bench_*.py; do $(PY) $$script || exit 1; done
 
+## Credentials of the secured bus (compose): one per identity in secrets/, never committed.
+## Existing ones are kept; `handover secrets --rotate [NAME ...]` replaces them.
+secrets: $(STAMP)
+	$(VENV)/bin/handover secrets --out secrets
+
 clean:
 	rm -rf $(VENV) .pytest_cache .hypothesis
 
@@ -36,7 +41,7 @@ clean:
 ## no container registry needed (docs/docker.md). Then: docker compose up.
 COMPOSE ?= $(shell docker compose version >/dev/null 2>&1 && echo "docker compose" || echo docker-compose)
 .PHONY: image
-image:
+image: secrets
 	bash docker/build-base.sh
 	bash docker/wheelhouse.sh
 	$(COMPOSE) build router  # every service runs this one image (handover:latest)

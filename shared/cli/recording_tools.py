@@ -65,7 +65,9 @@ def info_command(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(summary))
         return 0
-    print(f"{summary['path']}: {summary['messages']} messages over {summary['duration_s']} s")
+    print(f"{summary['path']}: {summary['messages']} messages over {summary['duration_s']} s"
+          + (" (truncated: its writer stopped without closing it; every whole record is here)"
+             if summary["truncated"] else ""))
     for key, channel in summary["channels"].items():
         print(f"  {key:<45} {channel['messages']:>8} msgs {channel['rate_hz']:>8} Hz"
               f" {channel['invalid']:>6} invalid")
