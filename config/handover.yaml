@@ -76,6 +76,10 @@ planning:                # bounds both planners put on the planned hands (shared
   hand_contact_offset_m: 0.045   # receiver hand's tracked point to its touching surface (sim palm)
   object_clearance_m: 0.08       # a held object's back face stays this far in front of the arms (x = 0)
 
+safety:                  # what the services do when an input goes silent (shared/bus/watchdog.py)
+  input_stale_s: 0.5     # mocap/receiver or robot/state silent this long: planners stop, ik holds,
+                         # event/input_stale names the input (event/input_resumed when it is back)
+
 sim:                     # the MuJoCo cell (see docs/sim.md for every gain)
   timestep_s: 0.002      # physics at 500 Hz
   velocity_feedforward: false  # true: servos track the commanded trajectory (2-3x the pace, docs/sim.md)

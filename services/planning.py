@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from shared.bus.watchdog import InputWatchdog, SafetyConfig
 from shared.config import section
 from shared.contract import Event, HandsPlan, ReceiverHands, RobotState
 from shared.episode import EpisodeGate
@@ -89,6 +90,7 @@ def run_planner(service: str, planner: Planner, tree: dict[str, Any]) -> int:
         node.subscribe(RobotState)
         node.subscribe(Event, "handover_start")
         publish = node.publisher(HandsPlan)
+        watchdog = InputWatchdog(node, (ReceiverHands, RobotState), section(tree, "safety", SafetyConfig))
         for message in gate.screen(node.messages(), node.counters):
             match message:
                 case Event(detail=detail):
@@ -97,6 +99,8 @@ def run_planner(service: str, planner: Planner, tree: dict[str, Any]) -> int:
                     state = None
                 case RobotState() as measured:
                     state = measured
+                case ReceiverHands() if watchdog.stale(RobotState):
+                    node.counters.add("held_stale_state")  # the robot's whereabouts are unknown
                 case ReceiverHands() as frame if state is not None:
                     output = planner.step(
                         PlannerInput(

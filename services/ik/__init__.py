@@ -3,7 +3,9 @@
 ``plan/grip`` in, ``robot/command`` out, warm-started from ``robot/state``.
 Every command is within joint limits and within one cycle's joint velocity of
 the previous command whatever arrives: the IK step clamps its own output, and
-a plan that arrives without a fresh measured state is not acted upon. While
+a plan that arrives without a fresh measured state is not acted upon (and
+while ``robot/state`` is silent longer than ``safety.input_stale_s`` no command
+goes out at all: the arms hold the last one). While
 the robot holds the object the IK also keeps the two hands' relative pose as
 it was when the handover started, so the object is neither twisted nor
 stretched; it lets go of that constraint when the grippers open.
@@ -25,6 +27,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
     import time
 
+    from shared.bus.watchdog import InputWatchdog, SafetyConfig
     from shared.config import section
     from shared.contract import Event, GripPlan, RobotCommand, RobotState
     from shared.episode import EpisodeGate
@@ -45,6 +48,7 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
         node.subscribe(RobotState)
         node.subscribe(Event, "handover_start")
         publish = node.publisher(RobotCommand)
+        watchdog = InputWatchdog(node, (RobotState,), section(tree, "safety", SafetyConfig))
         for message in gate.screen(node.messages(), node.counters):
             match message:
                 case Event():
@@ -56,6 +60,8 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
                     if hold_pending and all(state.held_by_robot or (False,)):
                         ik.hold(state.q)
                         hold_pending = False
+                case GripPlan() if watchdog.stale(RobotState):
+                    node.counters.add("held_stale_state")  # no new command: the arms keep the last
                 case GripPlan() as plan if state is not None:
                     opening_m = gripper.opening_m(
                         time_s=time.time(),
