@@ -1,5 +1,10 @@
 """Smoke test of `docker compose up`: the whole cell from the locally built image.
 
+The cell is secured as compose runs it (credentials made for the test with
+`handover secrets`): tools use the observer identity, an anonymous session and a
+wrong identity get nothing through, and a service killed with SIGKILL is restarted
+by compose's restart policy.
+
 Runs when the image exists (built by `make image`) or when HANDOVER_COMPOSE_TEST=1
 (then compose builds it, which needs `make image`'s base image and wheelhouse);
 otherwise it skips. `.ci/run` builds the image first wherever a Docker engine runs.
@@ -70,8 +75,8 @@ def _cli(*args: str, timeout_s: float = 30.0) -> subprocess.CompletedProcess:
                           capture_output=True, text=True, timeout=timeout_s)
 
 
-def _alive(endpoint: str) -> set[str]:
-    listing = _cli("list", "--json", "--wait", "0.5", "--connect", endpoint, "--cell", CELL)
+def _alive(endpoint: str, *identity: str) -> set[str]:
+    listing = _cli("list", "--json", "--wait", "0.5", "--connect", endpoint, "--cell", CELL, *identity)
     if listing.returncode != 0:
         return set()
     try:
@@ -89,12 +94,16 @@ def test_compose_cell_hands_over(tmp_path: Path) -> None:
     port = free_port()
     runs = tmp_path / "runs"
     runs.mkdir()
+    secrets = tmp_path / "secrets"
+    assert _cli("secrets", "--out", str(secrets)).returncode == 0
+    observer = ("--credentials", str(secrets / "observer.cred"))
     env = {
         **os.environ,
         "HANDOVER_PORT": str(port),
         "HANDOVER_RUNS": str(runs),
         "HANDOVER_CELL": CELL,
         "HANDOVER_IMAGE": IMAGE,
+        "HANDOVER_SECRETS": str(secrets),
         "COMPOSE_PROJECT_NAME": f"handover-test-{os.getpid()}",
     }
     endpoint = f"tcp/127.0.0.1:{port}"
@@ -113,14 +122,14 @@ def test_compose_cell_hands_over(tmp_path: Path) -> None:
         echo = subprocess.Popen(
             [sys.executable, "-m", "shared.cli", "echo", f"handover/{CELL}/event/handover_end",
              "--count", "1", "--timeout", str(HANDOVER_TIMEOUT_S), "--connect", endpoint,
-             "--cell", CELL],
+             "--cell", CELL, *observer],
             cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
         )
 
         deadline = time.monotonic() + STARTUP_TIMEOUT_S
         alive: set[str] = set()
         while time.monotonic() < deadline and not SERVICES <= alive:
-            alive = _alive(endpoint)
+            alive = _alive(endpoint, *observer)
         all_alive_s = time.monotonic() - started
         assert SERVICES <= alive, f"alive after {STARTUP_TIMEOUT_S} s: {sorted(alive)}"
 
@@ -133,6 +142,8 @@ def test_compose_cell_hands_over(tmp_path: Path) -> None:
         assert event["payload"]["kind"] == "handover_end"
         print(f"\ncompose: services alive after {all_alive_s:.1f} s, first handover_end "
               f"after {first_end_s:.1f} s ({event['payload']['detail'].get('outcome')})")
+        _check_access(endpoint, secrets, observer)
+        _check_restart(run_compose, endpoint, observer)
     except BaseException:
         logs = run_compose("logs", "--no-color", "--tail", "40", timeout_s=60)
         print(logs.stdout[-20000:], file=sys.stderr)
@@ -149,3 +160,38 @@ def test_compose_cell_hands_over(tmp_path: Path) -> None:
     info = _cli("info", str(recording), "--json")
     assert info.returncode == 0, info.stderr
     assert f"handover/{CELL}/event/handover_end" in info.stdout
+
+
+def _check_access(endpoint: str, secrets: Path, observer: tuple[str, ...]) -> None:
+    """Nobody but ik commands the robot: no login is refused, mocap's identity gets nothing through."""
+    key = f"handover/{CELL}/robot/command"
+    command = json.dumps({"seq": 424242, "q": [0.0] * 14, "gripper": [0.08, 0.08]})
+    flags = ("--connect", endpoint, "--cell", CELL)
+    echo = subprocess.Popen([sys.executable, "-m", "shared.cli", "echo", key, "--timeout", "4", *flags, *observer],
+                            cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(1.0)
+    assert _cli("pub", key, command, *flags).returncode != 0, "an anonymous session was let in"
+    for identity in ("mocap", "observer"):
+        assert _cli("pub", key, command, *flags, "--credentials", str(secrets / f"{identity}.cred")).returncode == 0
+    out, _ = echo.communicate(timeout=30)
+    seqs = [json.loads(line)["payload"]["seq"] for line in out.splitlines() if line.strip()]
+    assert seqs and 424242 not in seqs, "ik's commands arrive, nobody else's"
+
+
+def _check_restart(run_compose, endpoint: str, observer: tuple[str, ...]) -> None:
+    """SIGKILL of ik's container process: compose brings it back and commands flow again."""
+    container = run_compose("ps", "-q", "ik").stdout.strip()
+    pid = subprocess.run(["docker", "inspect", "-f", "{{.State.Pid}}", container],
+                         capture_output=True, text=True, check=True).stdout.strip()
+    subprocess.run(["kill", "-9", pid], check=True)
+    deadline = time.monotonic() + STARTUP_TIMEOUT_S
+    restarted = False
+    while time.monotonic() < deadline and not restarted:
+        time.sleep(1.0)
+        state = subprocess.run(["docker", "inspect", "-f", "{{.RestartCount}} {{.State.Running}}", container],
+                               capture_output=True, text=True).stdout.split()
+        restarted = state[:2] == ["1", "true"] and "ik" in _alive(endpoint, *observer)
+    assert restarted, "compose restarted the killed ik"
+    commands = _cli("echo", f"handover/{CELL}/robot/command", "--count", "3", "--timeout", "60",
+                    "--connect", endpoint, "--cell", CELL, *observer, timeout_s=90)
+    assert commands.returncode == 0 and len(commands.stdout.splitlines()) == 3, commands.stderr
