@@ -1,7 +1,7 @@
 """Soak: 10 minutes (bounded) of handovers on a secured local cell with faults at random.
 
 Kills and restarts services, freezes them, sends garbage bursts from every service
-identity and restarts the router (shared/soak.py); writes bench/results/soak.json:
+identity and restarts the router (services/cli/demo/soak.py); writes bench/results/soak.json:
 faults injected by kind, handovers ended and succeeded, drops, commands outside the
 joint limits (must be 0) and recovery times (fault over -> next robot command).
 Usage: python bench/bench_soak.py [--minutes 10] [--seed 0]
@@ -18,7 +18,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from common import write_results  # noqa: E402
 
-from shared.soak import run_soak  # noqa: E402
+from services.cli.demo.soak import run_soak  # noqa: E402
 
 
 def main() -> None:

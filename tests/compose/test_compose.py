@@ -71,7 +71,7 @@ def _skip_reason() -> str | None:
 
 
 def _cli(*args: str, timeout_s: float = 30.0) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "shared.cli", *args], cwd=REPO,
+    return subprocess.run([sys.executable, "-m", "services.cli", *args], cwd=REPO,
                           capture_output=True, text=True, timeout=timeout_s)
 
 
@@ -120,7 +120,7 @@ def test_compose_cell_hands_over(tmp_path: Path) -> None:
         # The router is healthy once `up -d` returns (the services depend on it), so
         # the first handover's end can be awaited from here on.
         echo = subprocess.Popen(
-            [sys.executable, "-m", "shared.cli", "echo", f"handover/{CELL}/event/handover_end",
+            [sys.executable, "-m", "services.cli", "echo", f"handover/{CELL}/event/handover_end",
              "--count", "1", "--timeout", str(HANDOVER_TIMEOUT_S), "--connect", endpoint,
              "--cell", CELL, *observer],
             cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
@@ -167,7 +167,7 @@ def _check_access(endpoint: str, secrets: Path, observer: tuple[str, ...]) -> No
     key = f"handover/{CELL}/robot/command"
     command = json.dumps({"seq": 424242, "q": [0.0] * 14, "gripper": [0.08, 0.08]})
     flags = ("--connect", endpoint, "--cell", CELL)
-    echo = subprocess.Popen([sys.executable, "-m", "shared.cli", "echo", key, "--timeout", "4", *flags, *observer],
+    echo = subprocess.Popen([sys.executable, "-m", "services.cli", "echo", key, "--timeout", "4", *flags, *observer],
                             cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     time.sleep(1.0)
     assert _cli("pub", key, command, *flags).returncode != 0, "an anonymous session was let in"

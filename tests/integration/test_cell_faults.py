@@ -13,10 +13,10 @@ import numpy as np
 import pytest
 
 from shared.bus import BusConfig, open_client_session
-from shared.contract import Event, RobotCommand, RobotState
-from shared.demo.cell import LocalCell
-from shared.demo.monitor import CellMonitor
-from shared.faults import FaultyCell, between, commands_outside, dropped, first_after, held_still
+from shared.contract import Event, HandoverStart, RobotCommand, RobotState
+from services.cli.demo.cell import LocalCell
+from shared.monitoring.monitor import CellMonitor
+from services.cli.demo.faults import FaultyCell, between, commands_outside, dropped, first_after, held_still
 from shared.robot import arm_joint_limits, bimanual_urdf
 from tests.conftest import run_cli, wait_for
 
@@ -90,8 +90,7 @@ def test_a_stale_input_holds_the_arms_and_motion_resumes_without_a_jump(faulty, 
     step = np.abs(np.array(after[0].q) - np.array(before.q)).max()
     assert step <= 1.5 * limits.velocity.max() * PERIOD_S, f"first command after the gap jumps {step:.3f} rad"
     # until the simulator resets the scene for the next handover (a teleport, not a motion)
-    next_start = [s.received_s for s in trace.of(Event) if s.message.kind == "handover_start"
-                  and s.received_s > stopped_s]
+    next_start = [s.received_s for s in trace.of(HandoverStart) if s.received_s > stopped_s]
     measured = [s.q for s in between(trace, RobotState, stopped_s - 1.0, min(next_start, default=time.time()) - 0.05)]
     assert np.abs(np.diff(np.array(measured), axis=0)).max() < 0.05, "the measured joints never jumped"
     states = [s.message for s in trace.of(RobotState)]
@@ -107,7 +106,7 @@ def test_each_service_killed_and_restarted_mid_handover(faulty):
         killed_s = cell.kill(name)
         time.sleep(3.0)  # the servos first settle on the last command
         states = between(monitor.trace, RobotState, killed_s + 2.0, time.time())
-        restarts = _events(monitor, "handover_start", killed_s - 1.0)
+        restarts = [s for s in monitor.trace.of(HandoverStart) if s.received_s > killed_s - 1.0]
         receiver_pulls = any(any(s.held_by_receiver or ()) for s in states)
         if name != "sim" and not restarts and not receiver_pulls:
             hands = np.array([s.hands.left + s.hands.right for s in states])

@@ -19,6 +19,7 @@ from shared.bus import BusConfig, open_client_session
 from shared.bus.credentials import Credentials, read_credentials
 from shared.contract import (
     Event,
+    HandoverStart,
     GripPlan,
     HandPair,
     HandsPlan,
@@ -30,8 +31,8 @@ from shared.contract import (
     encode,
     topic_key,
 )
-from shared.demo.cell import LocalCell
-from shared.demo.monitor import CellMonitor
+from services.cli.demo.cell import LocalCell
+from shared.monitoring.monitor import CellMonitor
 from tests.conftest import run_cli, wait_for
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
@@ -51,7 +52,7 @@ def _intruder_messages(cell: str, target_q: list[float]) -> dict[str, bytes]:
         topic_key(cell, GripPlan): GripPlan(left=[0.6, 0.2, 1.0], right=[0.6, -0.2, 1.0], grip=[0, 0.4, 0],
                                             status="qp"),
         topic_key(cell, RobotCommand): RobotCommand(q=target_q, gripper=[0.08, 0.08]),
-        topic_key(cell, Event, "handover_start"): Event(kind="handover_start", detail={"index": 99}),
+        topic_key(cell, HandoverStart): Event(kind="handover_start", detail={"index": 99}),
         topic_key(cell, Event, "input_stale"): Event(kind="input_stale", detail={"input": "robot/state"}),
         topic_key(cell, ServiceStats, "ik"): ServiceStats(service="ik", counters={"published": 1}),
     }

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import pytest
 
-from shared.soak import run_soak
+from services.cli.demo.soak import run_soak
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
 

@@ -18,13 +18,13 @@ from pathlib import Path
 
 import numpy as np
 
+from services.cli.demo.cell import LocalCell
+from services.cli.demo.faults import PIPELINE, FaultyCell, commands_outside, first_after
 from shared.bus import BusConfig, open_client_session
 from shared.bus.secrets import credentials_file, ensure_secrets, identities
 from shared.config import REPO_ROOT
-from shared.contract import Event, RobotCommand
-from shared.demo.cell import LocalCell
-from shared.demo.monitor import CellMonitor
-from shared.faults import PIPELINE, FaultyCell, commands_outside, first_after
+from shared.contract import HandoverEnd, RobotCommand
+from shared.monitoring.monitor import CellMonitor
 from shared.robot import arm_joint_limits, bimanual_urdf
 
 SERVICES = (*PIPELINE, "recorder")
@@ -66,7 +66,7 @@ def run_soak(duration_s: float, out: Path, *, seed: int = 0, gap_s: tuple[float,
         session.close()
         cell.cell.stop()
     limits = arm_joint_limits(bimanual_urdf())
-    ends = [s.message.detail or {} for s in monitor.trace.of(Event) if s.message.kind == "handover_end"]
+    ends = [s.message.detail for s in monitor.trace.of(HandoverEnd)]
     recoveries = [f["recovery_s"] for f in faults if f["recovery_s"] is not None]
     return {
         "duration_s": round(time.time() - started_s, 1),
@@ -75,8 +75,8 @@ def run_soak(duration_s: float, out: Path, *, seed: int = 0, gap_s: tuple[float,
         "faults_by_kind": {kind: sum(1 for f in faults if f["kind"] == kind) for kind in FAULTS},
         "faults_not_recovered": sum(1 for f in faults if f["recovery_s"] is None),
         "handovers_ended": len(ends),
-        "handovers_succeeded": sum(1 for e in ends if e.get("succeeded")),
-        "dropped": sum(1 for e in ends if e.get("dropped")),
+        "handovers_succeeded": sum(1 for e in ends if e.succeeded),
+        "dropped": sum(1 for e in ends if e.dropped),
         "commands": len(monitor.trace.of(RobotCommand)),
         "commands_outside_limits": commands_outside(monitor.trace, limits.lower, limits.upper),
         "recovery_s": {"p50": _round(np.median(recoveries)) if recoveries else None,

@@ -17,10 +17,18 @@ from dataclasses import dataclass, field
 import numpy as np
 import zenoh
 
-from shared.contract import RobotCommand, RobotState, topic_key
-from shared.contract.messages import Event, GripPlan, HandsPlan, ReceiverHands, ServiceStats
-from shared.demo.cell import LocalCell
-from shared.demo.monitor import Trace
+from services.cli.demo.cell import LocalCell
+from shared.contract import (
+    GripPlan,
+    HandoverStart,
+    HandsPlan,
+    ReceiverHands,
+    RobotCommand,
+    RobotState,
+    ServiceStats,
+    topic_key,
+)
+from shared.monitoring.monitor import Trace
 
 GARBAGE = (b"", b"\xc1", b"\x81\xa1v\x01", b"\xff" * 64, b"\x93\x01\x02\x03")
 PIPELINE = ("mocap", "hsmm", "grip", "ik", "sim")
@@ -63,7 +71,7 @@ class FaultyCell:
         """Undecodable payloads on every key of the contract; returns how many were sent."""
         keys = [topic_key(self.cell.cell, t) for t in (ReceiverHands, RobotState, HandsPlan, GripPlan,
                                                         RobotCommand)]
-        keys += [topic_key(self.cell.cell, Event, "handover_start"), topic_key(self.cell.cell, ServiceStats, "ik")]
+        keys += [topic_key(self.cell.cell, HandoverStart), topic_key(self.cell.cell, ServiceStats, "ik")]
         sent = 0
         deadline = time.monotonic() + seconds
         while time.monotonic() < deadline:
