@@ -17,12 +17,14 @@ from shared.contract import Event, HandoverStart, RobotCommand, RobotState
 from services.cli.demo.cell import LocalCell
 from shared.monitoring.monitor import CellMonitor
 from services.cli.demo.faults import FaultyCell, between, commands_outside, dropped, first_after, held_still
+from shared.config import load_config, section
 from shared.robot import arm_joint_limits, bimanual_urdf
+from shared.runtime import ControlConfig
 from tests.conftest import run_cli, wait_for
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
 
-PERIOD_S = 1 / 50  # control.rate_hz
+PERIOD_S = section(load_config(), "control", ControlConfig).period_s
 
 
 @pytest.fixture
@@ -64,11 +66,14 @@ def _events(monitor: CellMonitor, kind: str, after_s: float) -> list[dict]:
     return [s.message.detail for s in monitor.trace.of(Event) if s.message.kind == kind and s.received_s > after_s]
 
 
-@pytest.mark.parametrize(("stalled", "silent_input", "noticed_by"),
-                         [("mocap", "mocap/receiver", "hsmm"), ("sim", "robot/state", "ik")])
-def test_a_stale_input_holds_the_arms_and_motion_resumes_without_a_jump(faulty, stalled, silent_input,
-                                                                        noticed_by):
+def test_a_stale_input_holds_the_arms_and_motion_resumes_without_a_jump(faulty):
     cell, monitor, _ = faulty
+    for stalled, silent_input, noticed_by in (("mocap", "mocap/receiver", "hsmm"), ("sim", "robot/state", "ik")):
+        _stall_and_check(cell, monitor, stalled, silent_input, noticed_by)
+
+
+def _stall_and_check(cell: FaultyCell, monitor: CellMonitor, stalled: str, silent_input: str,
+                     noticed_by: str) -> None:
     limits = _limits()
     stopped_s, resumed_s = cell.stall(stalled, 2.0)
     wait_for(lambda: first_after(monitor.trace, RobotCommand, resumed_s) is not None, 30, "commands again")
@@ -85,10 +90,15 @@ def test_a_stale_input_holds_the_arms_and_motion_resumes_without_a_jump(faulty, 
     assert held == [], f"{len(held)} commands while {silent_input} was silent"
     states_during = between(trace, RobotState, stopped_s + 0.6, resumed_s)
     assert held_still(states_during), "the arms held still"
-    before = between(trace, RobotCommand, 0, stopped_s)[-1]
+    before = between(trace, RobotCommand, 0, resumed_s)[-1]  # the last one ik sent
+    first_s = first_after(trace, RobotCommand, resumed_s)
     after = between(trace, RobotCommand, resumed_s, time.time())
-    step = np.abs(np.array(after[0].q) - np.array(before.q)).max()
-    assert step <= 1.5 * limits.velocity.max() * PERIOD_S, f"first command after the gap jumps {step:.3f} rad"
+    if not between(trace, HandoverStart, stopped_s, first_s):
+        step = np.abs(np.array(after[0].q) - np.array(before.q)).max()
+        assert step <= 1.5 * limits.velocity.max() * PERIOD_S, f"first command after the gap jumps {step:.3f} rad"
+    else:  # a new handover began meanwhile: ik starts over from the measured joints
+        measured_q = np.array(between(trace, RobotState, 0, first_s)[-1].q)
+        assert np.abs(np.array(after[0].q) - measured_q).max() <= 0.15 + limits.velocity.max() * PERIOD_S
     # until the simulator resets the scene for the next handover (a teleport, not a motion)
     next_start = [s.received_s for s in trace.of(HandoverStart) if s.received_s > stopped_s]
     measured = [s.q for s in between(trace, RobotState, stopped_s - 1.0, min(next_start, default=time.time()) - 0.05)]

@@ -9,6 +9,9 @@ on every key they may not; then the rest of the pipeline with its own identities
 from __future__ import annotations
 
 import json
+import signal
+import subprocess
+import sys
 import time
 
 import numpy as np
@@ -33,7 +36,7 @@ from shared.contract import (
 )
 from services.cli.demo.cell import LocalCell
 from shared.monitoring.monitor import CellMonitor
-from tests.conftest import run_cli, wait_for
+from tests.conftest import REPO, run_cli, wait_for
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
 
@@ -145,7 +148,7 @@ def test_only_the_cells_identities_publish_and_the_robot_obeys_no_one_else(tmp_p
     assert all(code == 0 for code in codes.values()), codes
 
 
-def test_the_observer_identity_lists_and_echoes_but_cannot_publish(tmp_path):
+def test_the_observer_identity_lists_echoes_and_records(tmp_path):
     secrets = tmp_path / "secrets"
     assert run_cli("secrets", "--out", str(secrets)).returncode == 0
     cell = LocalCell(log_dir=tmp_path / "logs", secrets_dir=secrets)
@@ -161,6 +164,11 @@ def test_the_observer_identity_lists_and_echoes_but_cannot_publish(tmp_path):
                 break
             time.sleep(0.5)
         echo = run_cli("echo", f"handover/{cell.cell}/robot/state", "--count", "3", "--timeout", "20", *flags)
+        record = subprocess.Popen([sys.executable, "-m", "services.cli", "record", "--out", str(tmp_path / "o.mcap"),
+                                   *flags], cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        time.sleep(4.0)
+        record.send_signal(signal.SIGTERM)
+        record.wait(timeout=15)
         anonymous = run_cli("echo", f"handover/{cell.cell}/robot/state", "--count", "1", "--timeout", "5",
                             "--connect", cell.endpoint, "--cell", cell.cell)
     finally:
@@ -168,6 +176,8 @@ def test_the_observer_identity_lists_and_echoes_but_cannot_publish(tmp_path):
     assert listing is not None and "sim" in json.loads(listing.stdout)["services"], listing.stderr
     assert echo.returncode == 0 and len(echo.stdout.splitlines()) == 3, echo.stderr
     assert anonymous.returncode != 0 and "cannot reach" in anonymous.stderr
+    info = json.loads(run_cli("info", str(tmp_path / "o.mcap"), "--json").stdout)
+    assert info["channels"][f"handover/{cell.cell}/robot/state"]["messages"] > 20
 
 
 def _marked(data: bytes) -> bool:
