@@ -77,7 +77,7 @@ planning:                # bounds both planners put on the planned hands (shared
   object_clearance_m: 0.08       # a held object's back face stays this far in front of the arms (x = 0)
 
 safety:                  # what the services do when an input goes silent (shared/bus/watchdog.py)
-  input_stale_s: 0.5     # mocap/receiver or robot/state silent this long: planners stop, ik holds,
+  input_stale_s: 1.0     # mocap/receiver or robot/state silent this long: planners stop, ik holds,
                          # event/input_stale names the input (event/input_resumed when it is back)
 
 sim:                     # the MuJoCo cell (see docs/sim.md for every gain)

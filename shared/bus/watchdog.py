@@ -31,7 +31,7 @@ STALE, RESUMED = "input_stale", "input_resumed"
 class SafetyConfig:
     """``safety.*``: how long an input may be silent before the services hold."""
 
-    input_stale_s: float = 0.5
+    input_stale_s: float = 1.0
 
     def __post_init__(self) -> None:
         if not 0.05 <= self.input_stale_s <= 10.0:

@@ -12,12 +12,13 @@ import time
 import numpy as np
 import pytest
 
-from shared.bus import BusConfig, open_client_session
-from shared.contract import Event, HandoverStart, RobotCommand, RobotState
 from services.cli.demo.cell import LocalCell
-from shared.monitoring.monitor import CellMonitor
 from services.cli.demo.faults import FaultyCell, between, commands_outside, dropped, first_after, held_still
+from shared.bus import BusConfig, open_client_session
+from shared.bus.watchdog import SafetyConfig
 from shared.config import load_config, section
+from shared.contract import Event, HandoverStart, RobotCommand, RobotState
+from shared.monitoring.monitor import CellMonitor
 from shared.robot import arm_joint_limits, bimanual_urdf
 from shared.runtime import ControlConfig
 from tests.conftest import run_cli, wait_for
@@ -25,6 +26,7 @@ from tests.conftest import run_cli, wait_for
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
 
 PERIOD_S = section(load_config(), "control", ControlConfig).period_s
+STALE_S = section(load_config(), "safety", SafetyConfig).input_stale_s
 
 
 @pytest.fixture
@@ -75,20 +77,20 @@ def test_a_stale_input_holds_the_arms_and_motion_resumes_without_a_jump(faulty):
 def _stall_and_check(cell: FaultyCell, monitor: CellMonitor, stalled: str, silent_input: str,
                      noticed_by: str) -> None:
     limits = _limits()
-    stopped_s, resumed_s = cell.stall(stalled, 2.0)
+    stopped_s, resumed_s = cell.stall(stalled, STALE_S + 1.5)
     wait_for(lambda: first_after(monitor.trace, RobotCommand, resumed_s) is not None, 30, "commands again")
     time.sleep(1.0)
     trace = monitor.trace
 
     stale = [e for e in _events(monitor, "input_stale", stopped_s) if e["input"] == silent_input]
     assert any(e["service"] == noticed_by for e in stale), stale
-    assert all(e["silent_s"] > 0.5 for e in stale)
+    assert all(e["silent_s"] > STALE_S for e in stale)
     resumed = [e for e in _events(monitor, "input_resumed", stopped_s) if e["input"] == silent_input]
-    assert any(e["service"] == noticed_by and e["silent_s"] > 1.5 for e in resumed), resumed
+    assert any(e["service"] == noticed_by and e["silent_s"] > STALE_S + 1.0 for e in resumed), resumed
 
-    held = between(trace, RobotCommand, stopped_s + 0.6, resumed_s)
+    held = between(trace, RobotCommand, stopped_s + STALE_S + 0.1, resumed_s)
     assert held == [], f"{len(held)} commands while {silent_input} was silent"
-    states_during = between(trace, RobotState, stopped_s + 0.6, resumed_s)
+    states_during = between(trace, RobotState, stopped_s + STALE_S + 0.1, resumed_s)
     assert held_still(states_during), "the arms held still"
     before = between(trace, RobotCommand, 0, resumed_s)[-1]  # the last one ik sent
     first_s = first_after(trace, RobotCommand, resumed_s)

@@ -5,7 +5,8 @@ order): a service killed with SIGKILL and started
 again, a service frozen (SIGSTOP) for a moment, a burst of garbage on every key from
 every service identity, the router killed and started again. Recovery of a fault is
 the time from its end (the service alive again, thawed, the router listening) to the
-next robot command the observer sees. The result is a plain dict (JSON-ready):
+next robot command the observer sees; a restarted service's start-up (process start to
+liveliness token: imports, models) is reported apart, as ``startup_s``. The result is a plain dict (JSON-ready):
 what was injected, handovers ended and succeeded, drops, commands outside the joint
 limits, recovery times. ``bench/bench_soak.py`` runs it for minutes, a test for one.
 """
@@ -81,6 +82,8 @@ def run_soak(duration_s: float, out: Path, *, seed: int = 0, gap_s: tuple[float,
         "commands_outside_limits": commands_outside(monitor.trace, limits.lower, limits.upper),
         "recovery_s": {"p50": _round(np.median(recoveries)) if recoveries else None,
                        "max": _round(max(recoveries)) if recoveries else None},
+        "restart_startup_max_s": {name: max(f["startup_s"] for f in faults if f["target"] == name and f["startup_s"])
+                                  for name in sorted({f["target"] for f in faults if f["startup_s"]})},
         "services_alive_at_end": sorted(alive),
         "faults": faults,
     }
@@ -89,11 +92,14 @@ def run_soak(duration_s: float, out: Path, *, seed: int = 0, gap_s: tuple[float,
 def _inject(cell: FaultyCell, session, monitor: CellMonitor, rng: random.Random, kind: str) -> dict:
     target = rng.choice(SERVICES) if kind in ("kill", "stall") else None
     started_s = time.time()
+    startup_s = None
     if kind == "kill":
         cell.kill(target)
         time.sleep(rng.uniform(0.5, 2.0))
+        spawned_s = time.time()
         cell.start(target)
         cell.cell.wait_until_alive(session, [target], timeout_s=60)
+        startup_s = round(time.time() - spawned_s, 3)
     elif kind == "stall":
         cell.stall(target, rng.uniform(0.5, 2.0))
     elif kind == "garbage":
@@ -106,7 +112,8 @@ def _inject(cell: FaultyCell, session, monitor: CellMonitor, rng: random.Random,
     while (command_s := first_after(monitor.trace, RobotCommand, ended_s)) is None and time.monotonic() < deadline:
         time.sleep(0.05)
     return {"kind": kind, "target": target, "at_s": round(started_s, 3), "lasted_s": round(ended_s - started_s, 3),
-            "recovery_s": None if command_s is None else round(command_s - ended_s, 3)}
+            "recovery_s": None if command_s is None else round(command_s - ended_s, 3),
+            "startup_s": startup_s}
 
 
 def _garbage_from_every_identity(cell: FaultyCell, seconds: float) -> None:
