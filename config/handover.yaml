@@ -11,10 +11,13 @@ bus:
   max_age_s: 1.0                      # older messages are dropped as stale (0 disables)
   inbox_depth: 64                     # newest messages kept per service
   connect_wait_s: 30.0                # services wait this long for the router at start
+  credentials: null                   # user:password file for a secured router (docs/security.md)
 
 router:
   listen: tcp/127.0.0.1:7447
-  zenoh_config: zenoh/router.json5
+  zenoh_config: zenoh/router.json5    # the open router (no users_file)
+  users_file: null                    # user:password dictionary: secures the router (--users)
+  secured_zenoh_config: zenoh/router-secured.json5   # its login and access control, with users_file
   mesh: []               # other routers to link with, e.g. [tcp/10.0.0.2:7447]: one router per host (docs/topology.md)
 
 control:
@@ -75,6 +78,10 @@ planning:                # bounds both planners put on the planned hands (shared
   approach_time_s: 0.1   # the object closes on the receiver's hands no faster than gap / this (null: none)
   hand_contact_offset_m: 0.045   # receiver hand's tracked point to its touching surface (sim palm)
   object_clearance_m: 0.08       # a held object's back face stays this far in front of the arms (x = 0)
+
+safety:                  # what the services do when an input goes silent (shared/bus/watchdog.py)
+  input_stale_s: 1.0     # mocap/receiver or robot/state silent this long: planners stop, ik holds,
+                         # event/input_stale names the input (event/input_resumed when it is back)
 
 sim:                     # the MuJoCo cell (see docs/sim.md for every gain)
   timestep_s: 0.001      # physics and the arms' jerk-limited joint generator at 1 kHz, as on a Franka (docs/sim.md)

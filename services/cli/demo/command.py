@@ -74,6 +74,7 @@ def demo_command(args: argparse.Namespace) -> int:
     monitor = session = None
     try:
         cell.start_router()
+        print(OPEN_BUS_NOTE.format(endpoint=cell.endpoint), file=sys.stderr)
         session = open_client_session(BusConfig.from_tree({**tree, "cell": cell.cell, "bus": {
             **(tree.get("bus") or {}), "connect": [cell.endpoint]}}))
         monitor = CellMonitor(session, cell.cell)
@@ -118,6 +119,10 @@ def demo_command(args: argparse.Namespace) -> int:
     else:
         _print_table(summary)
     return 0
+
+
+OPEN_BUS_NOTE = ("bus: {endpoint} is OPEN (no login, no access control; loopback only); "
+                 "`docker compose up` runs a secured bus, see docs/security.md")
 
 
 def human_comparison(tree: dict, controller: str, receiver_demo: Path | None) -> dict:
@@ -175,3 +180,4 @@ def _print_table(summary: dict) -> None:
     print(f"summary: {summary['run_folder']}/summary.json   report: {summary['report']}")
     if summary["recording"]:
         print(f"recording: {summary['recording']}")
+    print(OPEN_BUS_NOTE.format(endpoint="the demo's loopback router"))
