@@ -75,7 +75,8 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
     return 0
 
 
-def _zenoh_config(config: RouterConfig, config_dir: str, listen: str, users_file: str | None, mesh: list[str]):
+def _zenoh_config(config: RouterConfig, config_dir: str, listen: str, users_file: str | None,
+                 mesh: list[str] | None = None):
     """The open router's Zenoh configuration, or the secured one logging in from ``users_file``;
     linked to the ``mesh`` routers when given."""
     from pathlib import Path
