@@ -24,6 +24,7 @@ robot:                   # the bimanual mount; IK and simulator build the same m
   base_spacing_m: 0.5    # distance between the two arm bases along y
   base_x_m: 0.0
   collision: primitive   # primitive (spheres/cylinders) or mesh
+  model: panda           # panda or fr3: the arms' joint limits (shared/robot/franka_limits.py)
 
 grip:                    # the grip-width QP (robot world frame, metres)
   left_lower_m: [0.15, -0.35, 0.3]
@@ -95,3 +96,22 @@ mocap:                   # where the receiver's hands come from
     local_address: 0.0.0.0
     multicast: true
     stale_after_s: 0.2
+
+franka:                  # the real-arm driver, `handover run franka` (docs/robot.md); robot.model picks the limits
+  left_host: 127.0.0.2   # each arm's FCI address (--left / --right); these two are franky-sim's
+  right_host: 127.0.0.3
+  realtime: ignore       # enforce on a PREEMPT_RT kernel (a real cell), ignore elsewhere
+  rate_hz: 120.0         # joint velocity stream per arm
+  motion_duration_s: 0.05  # each streamed velocity lapses after this (the robot's own dead-man)
+  limiter:
+    velocity_scale: 0.5      # fraction of the model's joint velocity limits
+    acceleration_scale: 0.5  # and of its acceleration limits
+    gain_per_s: 20.0         # position correction toward the reference
+    watchdog_s: 0.2          # no command this long: smooth stop and hold (event/franka_stream)
+  gripper:
+    speed_mps: 0.05
+    force_n: 40.0
+  reconnect_min_s: 0.2   # a lost arm is retried after this, doubling
+  reconnect_max_s: 5.0   # up to this
+  arm_tolerance_rad: 0.01  # at the holding posture within this before a handover starts
+  receiver_touch_m: 0.06   # a mocap hand this close to the object's box holds it

@@ -29,6 +29,7 @@ from shared.robot.assets import (
     panda_urdf_path,
     resolve_package_uri,
 )
+from shared.robot.franka_limits import FrankaModel, arm_limits
 from shared.robot.mount import MountConfig, arm_base_positions, base_rpy
 
 ROOT_LINK = "torso"
@@ -107,6 +108,19 @@ def _mount_joint(config: MountConfig, side: str, prefix: str, position: tuple[fl
     return joint
 
 
+def _apply_arm_limits(robot: ET.Element, config: MountConfig) -> None:
+    """Write the model's datasheet position and velocity limits into the arm joints
+    (the Panda description's kinematics are the FR3's too; only the limits differ)."""
+    limits = arm_limits(config.model)
+    joints = {joint.get("name"): joint for joint in robot.findall("joint")}
+    for prefix in (config.left_prefix, config.right_prefix):
+        for i in range(7):
+            limit = joints[f"{prefix}joint{i + 1}"].find("limit")
+            limit.set("lower", repr(limits.lower[i]))
+            limit.set("upper", repr(limits.upper[i]))
+            limit.set("velocity", repr(limits.velocity[i]))
+
+
 def build_urdf_tree(config: MountConfig) -> ET.ElementTree:
     """The bimanual URDF as an element tree (pure: reads only the installed wheel)."""
     try:
@@ -131,6 +145,8 @@ def build_urdf_tree(config: MountConfig) -> ET.ElementTree:
     for side, prefix in (("left", config.left_prefix), ("right", config.right_prefix)):
         robot.append(_mount_joint(config, side, prefix, tuple(float(v) for v in bases[side])))
         robot.extend(_arm_elements(source, primitive, prefix))
+    if config.model != FrankaModel.PANDA:
+        _apply_arm_limits(robot, config)
     ET.indent(robot)
     return ET.ElementTree(robot)
 

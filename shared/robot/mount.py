@@ -15,6 +15,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from shared.errors import ConfigError
+from shared.robot.franka_limits import franka_model
 
 _MIRROR_Y = np.diag([1.0, -1.0, 1.0])
 
@@ -29,6 +30,8 @@ class MountConfig:
         the right base uses the mirror image. (pi, 0, 0) hangs the arm from above.
     collision: "primitive" (spheres/cylinders, fast and robust distances) or
         "mesh" (the wheel's collision STL meshes).
+    model: the arms, "panda" or "fr3": same kinematics, different joint limits
+        (``shared.robot.franka_limits``); the generated URDF carries that model's limits.
     """
 
     base_height_m: float = 1.45
@@ -38,6 +41,7 @@ class MountConfig:
     left_prefix: str = "left_"
     right_prefix: str = "right_"
     collision: str = "primitive"
+    model: str = "panda"
 
     def __post_init__(self) -> None:
         if not 0.3 <= self.base_height_m <= 2.5:
@@ -53,6 +57,7 @@ class MountConfig:
             )
         if self.collision not in ("primitive", "mesh"):
             raise ConfigError(f"collision={self.collision!r}; valid: 'primitive', 'mesh'")
+        franka_model(self.model)
 
     def as_dict(self) -> dict[str, object]:
         """Plain mapping, stable across runs (used for the cache key)."""

@@ -1,0 +1,237 @@
+"""One arm's franky connections: the joint stream and the hand, each in its own thread.
+
+The thin I/O around the pure steps (``ArmLimiter``, ``GripperCommander``): read the
+measured state, step the limiter, stream ``JointVelocityMotion(velocity, short
+duration, asynchronous=True)`` (a velocity feed-forward plus a position correction:
+it tracks within milliseconds; re-targeting a ``JointMotion`` every cycle lags by
+tens to hundreds of ms). Any franky error ends the connection: it is reported,
+retried with a doubling back-off, and on reconnect the limiter restarts from the
+measured q with every older command forgotten.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from shared.errors import ConfigError
+from shared.franka import ArmLimiter, FrankaConfig, GripAction, GripperCommander, LimiterCounts, Setpoint
+from shared.robot.franka_limits import ArmLimits, FrankaModel, parse_arm_urdf
+
+LOG = logging.getLogger("handover.franka")
+Report = Callable[[str, dict], None]  # (event kind, detail)
+_GRIPPER_PERIOD_S = 0.02
+
+
+@dataclass(frozen=True)
+class ArmReading:
+    """The newest measurement of one arm and the setpoint streamed for it."""
+
+    time_s: float
+    q: np.ndarray
+    dq: np.ndarray
+    setpoint: Setpoint
+
+
+@dataclass(frozen=True)
+class HandReading:
+    width_m: float
+    grasped: bool
+
+
+class _Backoff:
+    def __init__(self, config: FrankaConfig) -> None:
+        self._min_s, self._max_s = config.reconnect_min_s, config.reconnect_max_s
+        self.delay_s = self._min_s
+        self.attempts = 0
+
+    def failed(self) -> float:
+        delay_s, self.delay_s = self.delay_s, min(2.0 * self.delay_s, self._max_s)
+        self.attempts += 1
+        return delay_s
+
+    def succeeded(self) -> None:
+        self.delay_s, self.attempts = self._min_s, 0
+
+
+def connected_limits(robot, model: FrankaModel, table: ArmLimits) -> ArmLimits:
+    """The table's limits, narrowed by what the connected robot says (its URDF and
+    franky's velocity limit); ConfigError when the robot is another model."""
+    urdf = parse_arm_urdf(robot.model_urdf)
+    if urdf.model is not None and urdf.model is not model:
+        raise ConfigError(f"the arm at {robot.fci_hostname} is a {urdf.model.value}, but robot.model is "
+                          f"{model.value}: set robot.model so kinematics and limits match the arm")
+    return table.narrowed(lower=urdf.lower, upper=urdf.upper,
+                          velocity=np.minimum(urdf.velocity, np.asarray(robot.joint_velocity_limit.get())))
+
+
+class ArmLink:
+    """The joint stream of one arm (``run`` is the thread's body)."""
+
+    def __init__(self, side: str, host: str, model: FrankaModel, limits: ArmLimits,
+                 config: FrankaConfig, report: Report) -> None:
+        self.side, self.host, self.model = side, host, model
+        self.config = config
+        self._table = limits
+        self._report = report
+        self._lock = threading.Lock()
+        self.counts = LimiterCounts()
+        self.limiter = ArmLimiter(limits, config.limiter, self.counts)
+        self._reading: ArmReading | None = None
+        self.connected = threading.Event()
+        self.fault: Exception | None = None
+        self.overruns = 0
+        self.cpu_s = 0.0  # CPU time of this arm's stream thread [s]
+        self._cpu0_s = 0.0
+
+    def offer(self, target: object, received_s: float) -> bool:
+        """A new joint target (7,) for this arm, from any thread."""
+        with self._lock:
+            return self.limiter.command(target, received_s) if self.limiter.seeded else False
+
+    def reading(self) -> ArmReading | None:
+        """The newest measurement, or None while disconnected."""
+        return self._reading if self.connected.is_set() else None
+
+    def run(self, stop: threading.Event) -> None:
+        import franky
+
+        backoff = _Backoff(self.config)
+        realtime = franky.RealtimeConfig.Enforce if self.config.realtime == "enforce" else franky.RealtimeConfig.Ignore
+        self._cpu0_s = time.thread_time()
+        while not stop.is_set():
+            try:
+                robot = franky.Robot(self.host, realtime_config=realtime)
+                if robot.has_errors:
+                    robot.recover_from_errors()
+                limits = connected_limits(robot, self.model, self._table)
+                self._seed(robot, limits)
+                self._report("franka_connection", {"arm": self.side, "host": self.host, "connected": True,
+                                                   "attempts": backoff.attempts})
+                backoff.succeeded()
+                self._stream(robot, stop, franky)
+            except ConfigError as error:
+                self.fault = error
+                self._report("franka_fault", {"arm": self.side, "error": str(error)})
+                return
+            except Exception as error:  # franky raises its own types, all plain Exceptions
+                was_connected = self.connected.is_set()
+                self.connected.clear()
+                delay_s = backoff.failed()
+                if was_connected or backoff.attempts == 1:
+                    LOG.warning("%s arm at %s: %s; retrying every %.1f-%.1f s", self.side, self.host,
+                                error, self.config.reconnect_min_s, self.config.reconnect_max_s)
+                    self._report("franka_connection", {"arm": self.side, "host": self.host, "connected": False,
+                                                       "error": type(error).__name__})
+                stop.wait(delay_s)
+        self.connected.clear()
+
+    def _seed(self, robot, limits: ArmLimits) -> None:
+        state = robot.state
+        with self._lock:
+            self.limiter = ArmLimiter(limits, self.config.limiter, self.counts)
+            self.limiter.reset(np.array(state.q), time.monotonic())
+            self._reading = None
+        self.connected.set()
+
+    def _stream(self, robot, stop: threading.Event, franky) -> None:
+        duration = franky.Duration(max(1, round(1000 * self.config.motion_duration_s)))
+        period_s = self.config.period_s
+        deadline_s = time.monotonic()
+        while not stop.is_set():
+            state = robot.state
+            q, dq = np.array(state.q), np.array(state.dq)
+            now_s = time.monotonic()
+            with self._lock:
+                setpoint = self.limiter.step(now_s, q)
+            robot.move(franky.JointVelocityMotion(setpoint.velocity, duration=duration), asynchronous=True)
+            self._reading = ArmReading(now_s, q, dq, setpoint)
+            self.cpu_s = time.thread_time() - self._cpu0_s
+            deadline_s += period_s
+            wait_s = deadline_s - time.monotonic()
+            if wait_s > 0:
+                stop.wait(wait_s)
+            elif wait_s < -period_s:
+                deadline_s = time.monotonic()
+                self.overruns += 1
+        self._brake(robot, franky, duration)
+
+    def _brake(self, robot, franky, duration) -> None:
+        """On shutdown: let the limiter bring the arm to rest, then end the motion."""
+        with self._lock:
+            self.limiter.release()
+        for _ in range(round(2.0 / self.config.period_s)):
+            q = np.array(robot.state.q)
+            with self._lock:
+                setpoint = self.limiter.step(time.monotonic(), q)
+            robot.move(franky.JointVelocityMotion(setpoint.velocity, duration=duration), asynchronous=True)
+            if setpoint.stopped:
+                break
+            time.sleep(self.config.period_s)
+        robot.join_motion(timeout=1.0)
+
+
+class HandLink:
+    """One Franka Hand (``run`` is the thread's body): moves and grasps, width, holding."""
+
+    def __init__(self, side: str, host: str, config: FrankaConfig, report: Report) -> None:
+        self.side, self.host = side, host
+        self.config = config
+        self._report = report
+        self._lock = threading.Lock()
+        self.commander = GripperCommander(config.gripper)
+        self._reading: HandReading | None = None
+        self.connected = threading.Event()
+        self.failed_orders = 0
+
+    def target(self, opening_m: float) -> None:
+        with self._lock:
+            self.commander.target(opening_m)
+
+    def reading(self) -> HandReading | None:
+        return self._reading if self.connected.is_set() else None
+
+    def run(self, stop: threading.Event) -> None:
+        import franky
+
+        backoff = _Backoff(self.config)
+        while not stop.is_set():
+            try:
+                gripper = franky.Gripper(self.host)
+                with self._lock:
+                    self.commander.forget()
+                self.connected.set()
+                backoff.succeeded()
+                self._serve(gripper, stop)
+            except Exception as error:
+                if self.connected.is_set() or backoff.attempts == 0:
+                    self._report("franka_connection", {"arm": self.side, "host": self.host, "hand": True,
+                                                       "connected": False, "error": type(error).__name__})
+                self.connected.clear()
+                stop.wait(backoff.failed())
+        self.connected.clear()
+
+    def _serve(self, gripper, stop: threading.Event) -> None:
+        pending = None
+        drive = self.config.gripper
+        while not stop.is_set():
+            state = gripper.state
+            self._reading = HandReading(float(state.width), bool(state.is_grasped))
+            if pending is not None and pending.wait(0.0):
+                if not pending.get():
+                    self.failed_orders += 1
+                pending = None
+            with self._lock:
+                order = self.commander.next_order(measured_m=float(state.width), grasped=bool(state.is_grasped),
+                                                  busy=pending is not None)
+            if order is not None and order.action is GripAction.GRASP:
+                pending = gripper.grasp_async(order.width_m, drive.speed_mps, drive.force_n,
+                                              epsilon_inner=0.005, epsilon_outer=drive.grasp_epsilon_m)
+            elif order is not None:
+                pending = gripper.move_async(order.width_m, drive.speed_mps)
+            stop.wait(_GRIPPER_PERIOD_S)

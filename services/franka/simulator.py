@@ -1,0 +1,79 @@
+"""franky-sim for the cell: two FR3s behind the libfranka robot and gripper protocol.
+
+``python -m services.franka.simulator [--hosts 127.0.0.2,127.0.0.3]`` serves one
+simulated arm per loopback address (libfranka's ports 1337/1338 are fixed, so each
+arm needs its own address) until SIGINT/SIGTERM. It is what the tests, the benchmark
+and ``handover demo --robot franka-sim`` drive instead of real arms.
+
+Why not franky-sim's own ``franky-sim`` command: it serves one robot, picks its
+backend by trial (the default tries one that is not installed), and paces its 1 kHz
+loop with relative sleeps, which runs at 0.8-0.9x real time here. This loop sleeps
+to absolute deadlines (re-anchored when more than 50 ms late, counted), so simulated
+time keeps up with the wall clock the driver streams against.
+
+The arms stand upright at their own places in franky-sim's scene, far enough apart
+never to touch: the cell's mount exists only in the driver's kinematics, so these
+tests exercise the joint stream, not gravity on the inverted mount.
+"""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import sys
+import threading
+import time
+
+DEFAULT_HOSTS = ("127.0.0.2", "127.0.0.3")
+TICK_S = 0.001  # franky-sim steps its physics and the protocol at 1 kHz
+_REANCHOR_S = 0.05
+_SPACING_M = 3.0
+
+
+def serve(hosts: tuple[str, ...], stop: threading.Event, *, ready=lambda: None) -> int:
+    """Run the simulated arms until ``stop``; returns how often the loop re-anchored."""
+    from franky_sim import SimulationServer
+    from franky_sim.mujoco_simulator import MujocoSimulator
+
+    late = 0
+    with MujocoSimulator() as sim:
+        for index, _ in enumerate(hosts):
+            sim.add_robot(position=(0.0, _SPACING_M * index, 0.0))
+        with SimulationServer(sim, hostname_candidates=list(hosts)) as server:
+            bound = [robot.hostname for robot in sim.robots]
+            if bound != list(hosts):
+                raise OSError(f"franky-sim bound {bound}, expected {list(hosts)} (address in use?)")
+            ready()
+            deadline = time.monotonic()
+            while not stop.is_set():
+                for robot_server in server.robot_servers:
+                    robot_server.process_commands()
+                sim.step()
+                for robot_server in server.robot_servers:
+                    robot_server.send_state()
+                deadline += TICK_S
+                wait_s = deadline - time.monotonic()
+                if wait_s > 0:
+                    time.sleep(wait_s)
+                elif wait_s < -_REANCHOR_S:
+                    deadline = time.monotonic()
+                    late += 1
+    return late
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m services.franka.simulator", description=__doc__.splitlines()[0])
+    parser.add_argument("--hosts", default=",".join(DEFAULT_HOSTS),
+                        help="comma-separated loopback addresses, one arm each (default: %(default)s)")
+    args = parser.parse_args(argv)
+    hosts = tuple(h.strip() for h in args.hosts.split(",") if h.strip())
+    stop = threading.Event()
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, lambda *_: stop.set())
+    late = serve(hosts, stop, ready=lambda: print(f"franky-sim ready on {', '.join(hosts)}", flush=True))
+    print(f"franky-sim stopped; loop re-anchored {late} times", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
