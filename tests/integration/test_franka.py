@@ -1,0 +1,212 @@
+"""The franka driver against franky-sim (the libfranka protocol, MuJoCo physics) on loopback.
+
+Each test starts what it needs: franky-sim on its own loopback addresses (one arm
+per address: libfranka's ports are fixed), a router, ``handover run franka``. The
+simulated arms are FR3s, so the cell runs with ``robot.model=fr3``.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterator
+
+import numpy as np
+import pytest
+
+from shared.robot.franka_limits import FR3_LIMITS
+from shared.franka import LimiterConfig
+from tests.integration.franky_sim import FrankySim, Probe
+
+pytestmark = [pytest.mark.integration, pytest.mark.slow]
+
+FR3 = ("--set", "robot.model=fr3")
+NO_TIMEOUT = ("--set", "episode.timeout_s=600")  # the tests drive the arms themselves
+V_BOUND = FR3_LIMITS.array("velocity") * LimiterConfig().velocity_scale  # the driver's default bound
+
+
+@pytest.fixture(scope="module")
+def arms() -> Iterator[FrankySim]:
+    sim = FrankySim(("127.0.0.12", "127.0.0.13"))
+    sim.start()
+    try:
+        yield sim
+    finally:
+        sim.stop()
+
+
+def _driver(cell, sim: FrankySim, *args: str):
+    return cell.service("franka", "--left", sim.hosts[0], "--right", sim.hosts[1], *FR3, *args)
+
+
+def _armed(probe: Probe, timeout_s: float = 90.0) -> np.ndarray:
+    """Wait for the driver's first handover_start; the measured q then (the holding posture)."""
+    probe.wait_for(lambda trace: trace.events_of("handover_start"), timeout_s, "handover_start")
+    return np.array(probe.latest_state().q)
+
+
+def _speeds(times: np.ndarray, q: np.ndarray, window: int = 5) -> np.ndarray:
+    """Per-joint speed over ``window`` consecutive measured states (~0.1 s) [rad/s]: the
+    states' receive times bunch on a loaded bus, so single intervals say little."""
+    return np.abs(q[window:] - q[:-window]) / (times[window:] - times[:-window])[:, None]
+
+
+def test_driver_tracks_a_moving_stream_stops_when_it_goes_silent_and_resumes_without_a_jump(cell, arms):
+    _driver(cell, arms, *NO_TIMEOUT)
+    with Probe(cell.endpoint, cell.cell) as probe:
+        hold = _armed(probe)
+        amplitude = np.zeros(14)
+        amplitude[[0, 3, 7, 10]] = 0.15  # both shoulders and elbows, 0.15 rad at 0.5 Hz
+        start = time.monotonic()
+        wave = lambda t: hold + amplitude * np.sin(np.pi * (t - start))  # noqa: E731
+        probe.stream(lambda t: (wave(t), [0.0, 0.0]))
+        time.sleep(4.0)
+        times, q = probe.trace.q_between(start + 1.0, start + 4.0)
+        moving = [0, 3, 7, 10]
+        lags = np.arange(0.0, 0.4, 0.005)
+        errors = [np.max(np.abs(q - np.array([wave(t - lag) for t in times]))[:, moving]) for lag in lags]
+        best = int(np.argmin(errors))
+        # The arms follow the wave's shape and size; how closely and how late depends on
+        # how fast franky-sim's 1 kHz loop runs on a loaded machine, which
+        # bench/bench_franka.py measures instead of a timed assert here.
+        assert errors[best] < 0.3 * 0.15, f"tracking error {errors[best]:.4f} rad at lag {lags[best]:.3f} s"
+        assert np.all(np.ptp(q[:, moving], axis=0) > 0.8 * 2 * 0.15)
+        still = [j for j in range(14) if j not in moving]
+        assert np.max(np.abs(q[:, still] - hold[still])) < 0.01  # the other joints hold
+
+        probe.stream(None)
+        silent = time.monotonic()
+        probe.wait_for(lambda tr: len([e for e in tr.events_of("franka_stream")
+                                       if e.detail["state"] == "stopped"]) >= 2, 5.0, "both arms stopping")
+        time.sleep(1.5)
+        times, q = probe.trace.q_between(silent + 1.0, silent + 1.5)
+        assert len(times) > 5 and np.max(np.ptp(q, axis=0)) < 2e-3, "the arms do not hold still"
+        held = q[-1]
+
+        resume = time.monotonic()
+        target = held.copy()
+        target[[0, 7]] += 0.3  # the stream returns somewhere else: 0.3 rad away
+        probe.stream(lambda t: (target, [0.0, 0.0]))
+        probe.wait_for(lambda tr: len([e for e in tr.events_of("franka_stream")
+                                       if e.detail["state"] == "resumed"]) >= 4, 5.0, "both arms resuming")
+        probe.wait_for(lambda tr: np.max(np.abs(np.array(tr.states[-1][1].q) - target)) < 0.01, 20.0,
+                       "the arms reaching the returned stream's target")
+        times, q = probe.trace.q_between(resume - 0.2, time.monotonic())
+        assert np.max(_speeds(times, q)) <= 1.3 * V_BOUND.max(), "the resume jumped"
+
+
+def test_out_of_range_commands_are_clipped_and_counted_and_the_hands_open_and_close(cell, arms):
+    _driver(cell, arms, *NO_TIMEOUT)
+    with Probe(cell.endpoint, cell.cell) as probe:
+        hold = _armed(probe)
+        beyond = hold.copy()
+        beyond[3] = 0.5  # left elbow: an FR3's joint 4 stays below -0.1518 rad
+        beyond[7] = hold[7] + 2.0  # right shoulder: a 2 rad jump in one command
+        probe.stream(lambda t: (beyond, [0.0, 0.0]))
+        time.sleep(3.0)
+        stats = cell.cli("echo", f"handover/{cell.cell}/stats/franka", "--count", "1", "--timeout", "5")
+        counters = __import__("json").loads(stats.stdout.splitlines()[0])["payload"]["counters"]
+        assert counters["left_clipped_position"] > 0
+        assert counters["right_clipped_velocity"] > 0
+        state = probe.latest_state()
+        assert state.q[3] <= FR3_LIMITS.upper[3] + 0.01
+        times, q = probe.trace.q_between(time.monotonic() - 3.0, time.monotonic())
+        assert np.max(_speeds(times, q)) <= 1.3 * V_BOUND.max()
+
+        probe.stream(lambda t: (hold, [0.08, 0.08]))
+        probe.wait_for(lambda tr: min(tr.states[-1][1].gripper) > 0.075
+                       and not any(tr.states[-1][1].held_by_robot), 15.0, "the hands opening")
+        probe.stream(lambda t: (hold, [0.0, 0.0]))
+        probe.wait_for(lambda tr: max(tr.states[-1][1].gripper) < 0.005
+                       and all(tr.states[-1][1].held_by_robot), 15.0, "the hands closing and holding")
+
+
+def test_a_franky_sim_restart_mid_stream_reconnects_and_never_sends_the_old_target(cell):
+    sim = FrankySim(("127.0.0.14", "127.0.0.15"))
+    sim.start()
+    try:
+        _driver(cell, sim, *NO_TIMEOUT, "--set", "franka.reconnect_max_s=0.5")
+        with Probe(cell.endpoint, cell.cell) as probe:
+            hold = _armed(probe)
+            away = hold.copy()
+            away[[0, 7]] += 0.4
+            probe.stream(lambda t: (away, [0.0, 0.0]))
+            time.sleep(0.6)  # mid-stream: the arms are on their way to `away`
+            sim.stop()
+            probe.wait_for(lambda tr: [e for e in tr.events_of("franka_connection")
+                                       if not e.detail["connected"]], 10.0, "the lost connection reported")
+            probe.stream(None)  # the old target is the last thing the driver heard
+            sim.start()
+            restarted = time.monotonic()
+            probe.wait_for(lambda tr: len([e for e in tr.events_of("franka_connection")
+                                           if e.detail["connected"] and e.stamp > 0]) >= 4, 30.0, "reconnecting")
+            time.sleep(1.5)
+            times, q = probe.trace.q_between(restarted, time.monotonic())
+            assert len(times) > 10
+            # franky-sim came back at its own start posture; without a fresh command the
+            # driver holds it there rather than resuming toward `away`
+            assert np.max(np.ptp(q[len(q) // 3:], axis=0)) < 2e-3
+            assert np.max(np.abs(q[-1] - away)) > 0.3
+            resume = time.monotonic()
+            probe.stream(lambda t: (away, [0.0, 0.0]))
+            probe.wait_for(lambda tr: np.max(np.abs(np.array(tr.states[-1][1].q) - away)) < 0.01, 20.0,
+                           "the arms reaching the fresh target")
+            times, q = probe.trace.q_between(resume, time.monotonic())
+            assert np.max(_speeds(times, q)) <= 1.3 * V_BOUND.max()
+    finally:
+        sim.stop()
+
+
+def test_the_ik_tcp_is_the_tcp_the_robot_measures():
+    """Our model (robot.model=fr3, the cell's mount) against the FR3's own forward
+    kinematics (franky-sim computes it from franka_description's FR3). The pair compared
+    is (q_d, O_T_EE_d): franky-sim 1.0.4 reports O_T_EE from a pinocchio buffer that the
+    desired pose overwrites in the same step, so its O_T_EE is the pose of q_d, not of q."""
+    import franky
+
+    from shared.kinematics import BimanualIK, IkConfig
+    from shared.robot import MountConfig, arm_base_positions, base_rotation
+
+    sim = FrankySim(("127.0.0.16",))
+    sim.start()
+    try:
+        robot = franky.Robot(sim.hosts[0], realtime_config=franky.RealtimeConfig.Ignore)
+        mount = MountConfig(model="fr3")
+        ik = BimanualIK(IkConfig(mount=mount, self_collisions=False))
+        rng = np.random.default_rng(0)
+        for _ in range(3):
+            target = rng.uniform(FR3_LIMITS.array("lower") * 0.5 + FR3_LIMITS.array("upper") * 0.5 - 0.4,
+                                 FR3_LIMITS.array("lower") * 0.5 + FR3_LIMITS.array("upper") * 0.5 + 0.4)
+            robot.move(franky.JointMotion(target.tolist()))
+            state = robot.state
+            q_arm = np.array(state.q_d)
+            O_T_EE = np.array(state.O_T_EE_d.matrix)
+            for side, offset in (("left", 0), ("right", 7)):
+                q = np.zeros(14)
+                q[offset:offset + 7] = q_arm
+                q[7 - offset: 14 - offset] = q_arm  # the other arm: any valid q
+                T_world_base = np.eye(4)
+                T_world_base[:3, :3] = base_rotation(mount, side)
+                T_world_base[:3, 3] = arm_base_positions(mount)[0 if side == "left" else 1]
+                ours = ik.tcp_transforms(q)[0 if side == "left" else 1]
+                np.testing.assert_allclose(ours, T_world_base @ O_T_EE, atol=1e-6)
+    finally:
+        sim.stop()
+
+
+def test_closed_loop_mocap_hsmm_grip_ik_franka_hands_an_object_over(cell, arms):
+    """The whole pipeline with the franka driver in place of sim. What it shows: the
+    services run unchanged against measured arm states, the stream moves both arms
+    through a handover's reach, the hands release on the receiver's (mocap) hold and
+    the handover is judged succeeded. What it cannot: there is no object, so no grip
+    force, slip or drop; holds are inferred from the hands' reports and the mocap."""
+    for name in ("mocap", "hsmm", "grip", "ik"):
+        cell.service(name, *FR3)
+    time.sleep(3.0)
+    _driver(cell, arms)
+    with Probe(cell.endpoint, cell.cell) as probe:
+        probe.wait_for(lambda tr: tr.events_of("handover_end"), 120.0, "a handover's end")
+        end = probe.trace.events_of("handover_end")[0]
+        assert end.detail["succeeded"], end.detail
+        start_s = probe.trace.events_of("handover_start")[0].stamp
+        hands = [np.array(s.hands.left) for _, s in probe.trace.states if s.stamp >= start_s]
+        assert max(np.linalg.norm(h - hands[0]) for h in hands) > 0.05  # the arms really moved
