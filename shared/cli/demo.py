@@ -18,6 +18,7 @@ from pathlib import Path
 from shared.cli.app import json_line
 
 CONTROLLERS = ("hsmm", "baseline")
+ROBOTS = ("sim", "franka-sim")
 STARTUP_S = 90.0
 
 
@@ -25,6 +26,8 @@ def add_command(subparsers: argparse._SubParsersAction) -> None:
     demo = subparsers.add_parser("demo", help="run a whole simulated cell on loopback and report")
     demo.add_argument("--handovers", type=int, default=3, help="how many handovers to run")
     demo.add_argument("--controller", choices=CONTROLLERS, default="hsmm")
+    demo.add_argument("--robot", choices=ROBOTS, default="sim",
+                      help="sim (MuJoCo cell) or franka-sim (the franka driver on franky-sim's FR3s, docs/robot.md)")
     demo.add_argument("--receiver-height", type=float, default=None, metavar="M",
                       help="receiver height in metres (default: a varied person each handover)")
     demo.add_argument("--seed", type=int, default=0, help="seed of the varied receivers")
@@ -58,8 +61,11 @@ def demo_command(args: argparse.Namespace) -> int:
     # a malformed --set fails here; an unknown key in the first service that reads it (its log tail is shown)
     tree = load_config(args.config, overrides=args.overrides)
     timeout_s = section(tree, "episode", EpisodeConfig).timeout_s
+    franka = args.robot == "franka-sim"
+    if franka and args.video:
+        raise CellError("--video renders the MuJoCo cell; franky-sim has no cell to render")
     service_args = (["--config", str(args.config)] if args.config else []) + [
-        arg for override in args.overrides for arg in ("--set", override)]
+        arg for override in args.overrides + (["robot.model=fr3"] if franka else []) for arg in ("--set", override)]
     cell = LocalCell(log_dir=out / "logs", extra_args=tuple(service_args))
     mocap_args = ["--seed", str(args.seed)]
     if args.receiver_height is not None:
@@ -82,7 +88,9 @@ def demo_command(args: argparse.Namespace) -> int:
         sim_args = ["--objects", args.objects] if args.objects else []
         if args.video:
             sim_args += ["--video", str(out / "handover.gif")]
-        cell.start("sim", *sim_args)
+        if franka:  # the driver retries until franky-sim serves
+            cell._spawn("franka.simulator", [])  # noqa: SLF001 (not a bus service: no --connect)
+        cell.start("franka" if franka else "sim", *sim_args)
         deadline = time.monotonic() + STARTUP_S + args.handovers * (timeout_s + 10.0)
         while (done := monitor.count("handover_end")) < args.handovers:
             cell.check_alive()
