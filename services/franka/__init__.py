@@ -43,8 +43,10 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
     from services.franka.cell import holding_postures, tcp_poses
     from services.sim.adapter import state_message
     from shared.config import section
-    from shared.contract import Event, ReceiverHands, RobotCommand, RobotState
-    from shared.episode import EpisodeConfig, EpisodeGate, EpisodeReport
+    from shared.contract import (Event, HandoverEnd, HandoverStart, HandoverStartDetail, ReceiverHands,
+                                 RobotCommand, RobotState)
+    from shared.episode import EpisodeGate
+    from shared.sim.episode import EpisodeConfig, EpisodeReport
     from shared.gripper_policy import GripperConfig
     from shared.franka import CellEpisodes, CellObserver, FrankaConfig, Measured, Started
     from shared.robot import MountConfig
@@ -80,8 +82,9 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
         node.subscribe(RobotCommand)
         node.subscribe(ReceiverHands)
         publish_state = node.publisher(RobotState)
-        events = {kind: node.publisher(Event, kind) for kind in (
-            "handover_start", "handover_end", "franka_stream", "franka_connection", "franka_fault")}
+        announce_start = node.publisher(HandoverStart)
+        announce_end = node.publisher(HandoverEnd)
+        events = {kind: node.publisher(Event, kind) for kind in ("franka_stream", "franka_connection", "franka_fault")}
         for thread in threads:
             thread.start()
         LOG.info("driving %s arms: left %s, right %s", model.value, hosts["left"], hosts["right"])
@@ -131,13 +134,12 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
                         observer.reset(happened.obj)
                         obj = happened.obj
                         depth_m, width_m, height_m = obj.size_m
-                        gate.start(events["handover_start"].put(Event(kind="handover_start", detail={
-                            "index": happened.index, "object": obj.name, "grip_width_m": obj.grip_width_m,
-                            "shape": obj.shape.value, "depth_m": depth_m, "width_m": width_m,
-                            "height_m": height_m})))
+                        gate.start(announce_start.put(HandoverStart(detail=HandoverStartDetail(
+                            index=happened.index, object=obj.name, grip_width_m=obj.grip_width_m,
+                            shape=obj.shape.value, depth_m=depth_m, width_m=width_m, height_m=height_m))))
                         LOG.info("handover %d: %s", happened.index, obj.name)
                     elif isinstance(happened, EpisodeReport):
-                        events["handover_end"].put(Event(kind="handover_end", detail=happened.detail()))
+                        announce_end.put(HandoverEnd(detail=happened.detail()))
                         LOG.info("handover %d %s after %.1f s", happened.index, happened.outcome,
                                  happened.duration_s)
                         observer.reset(episodes.obj)

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from shared.episode import EpisodeConfig, EpisodeMonitor, EpisodeReport
+from shared.sim.episode import EpisodeConfig, EpisodeMonitor, EpisodeReport
 from shared.objects import HandoverObject, get_object
 from shared.sim.state import SimState
 

@@ -8,7 +8,7 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
-from shared.episode import EpisodeConfig, EpisodeReport
+from shared.sim.episode import EpisodeConfig, EpisodeReport
 from shared.errors import ConfigError, RobotModelError
 from shared.franka import (
     CellEpisodes,
