@@ -4,9 +4,10 @@ With real arms there is no physics engine to say who holds the object. The robot
 holds come from the grippers (a Franka Hand reports whether its last grasp holds
 something); the receiver's from the mocap: a tracked hand within ``touch_m`` of the
 object's box holds it. The object is where mocap tracks it when it is tracked, else
-between the gripping hands while the robot holds it, else between the receiver's
-holding hands, else where it was last seen. It is never reported dropped (nothing
-here can tell). The snapshot has the simulator's shape (``SimState``), so the
+between the gripping hands while the robot holds it, else, once the receiver held it
+with both hands when the robot let go, carried by the receiver's hands (a person who
+has taken the object keeps it, as in the simulated cell), else where it was last seen.
+It is never reported dropped (nothing here can tell). The snapshot has the simulator's shape (``SimState``), so the
 handover is judged by the same rule (``EpisodeMonitor``) and published by the same
 adapter as in the simulated cell.
 """
@@ -56,25 +57,35 @@ class CellObserver:
         self.obj = obj
         self._half = np.array(obj.half_extents_m)
         self._object_m: np.ndarray | None = None
+        self._carried_offset_m: np.ndarray | None = None  # object - receiver hands' midpoint
+        self._receiver_held = False
 
     def observe(self, measured: Measured, receiver: tuple[np.ndarray, np.ndarray] | None,
                 tracked_object_m: np.ndarray | None = None) -> SimState:
         """The snapshot for this read; ``receiver`` is the newest mocap (left, right) hands."""
         tcp = [T[:3, 3].copy() for T in measured.T_world_tcp]
         robot_holds = any(measured.grasped)
+        middle = None if receiver is None else 0.5 * (np.asarray(receiver[0]) + np.asarray(receiver[1]))
+        if robot_holds:
+            self._carried_offset_m = None
         if tracked_object_m is not None:
             self._object_m = np.asarray(tracked_object_m, dtype=float)
         elif robot_holds:
             gripping = [p for p, held in zip(tcp, measured.grasped) if held]
             self._object_m = np.mean(gripping, axis=0)
+        elif self._carried_offset_m is not None and middle is not None:
+            self._object_m = middle + self._carried_offset_m
         elif self._object_m is None:
             self._object_m = 0.5 * (tcp[0] + tcp[1])
         receiver_holds = (False, False)
         if receiver is not None:
             receiver_holds = tuple(
                 point_box_distance_m(hand, self._object_m, self._half) <= self.touch_m for hand in receiver)
-            if tracked_object_m is None and not robot_holds and all(receiver_holds):
-                self._object_m = 0.5 * (np.asarray(receiver[0]) + np.asarray(receiver[1]))
+            if not robot_holds and self._carried_offset_m is None and (all(receiver_holds) or self._receiver_held):
+                self._carried_offset_m = self._object_m - middle  # taken over: it goes with the hands
+            if self._carried_offset_m is not None:
+                receiver_holds = (True, True)
+        self._receiver_held = all(receiver_holds)
         quats = {side: Rotation.from_matrix(T[:3, :3]).as_quat(scalar_first=True)
                  for side, T in zip(("left", "right"), measured.T_world_tcp)}
         return SimState(

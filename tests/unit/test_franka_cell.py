@@ -126,7 +126,9 @@ def test_holds_come_from_the_hands_and_the_mocap_and_the_object_follows_who_hold
     state = observer.observe(_measured(left, right, (False, False)), (touching[0] + [0.02, 0, 0],
                                                                       touching[1] + [0.02, 0, 0]))
     assert not state.robot_holds and state.receiver_holds
-    assert state.object_pos_m[0] > 0.3 + near_face  # the object went with the receiver's hands
+    np.testing.assert_allclose(state.object_pos_m, [0.32, 0.0, 1.0])  # taken over: it goes with the hands
+    far_off = observer.observe(_measured(left, right, (False, False)), carried)
+    assert far_off.receiver_holds and far_off.object_pos_m[0] == pytest.approx(0.7)  # and stays with them
     tracked = observer.observe(_measured(left, right, (False, False)), carried, np.array([0.9, 0.0, 1.0]))
     np.testing.assert_allclose(tracked.object_pos_m, [0.9, 0.0, 1.0])
     assert point_box_distance_m(np.array([0.0, 0.0, 2.0]), np.zeros(3), np.ones(3)) == pytest.approx(1.0)
