@@ -15,7 +15,10 @@ Lag is the time shift that best aligns the measured joints with the target; erro
 is the largest deviation at zero shift and at that lag, after a 1 s settling time.
 ``cpu_fraction`` is the driver stream thread's CPU time over wall time (``driver``
 only; one arm). franky-sim runs in its own process; on a shared machine its 1 kHz
-loop falls behind real time at times (``sim_reanchored``), which shows as lag.
+loop falls behind real time (``sim_realtime_factor`` < 1, ``sim_reanchored``: times it
+fell more than 50 ms behind), and a simulated arm that moves slower than the wall clock
+shows as lag and error here, not the driver's: read the patterns against each other
+and against that factor.
 
 Writes bench/results/franka.json. Run: .venv/bin/python bench/bench_franka.py [--seconds S]
 """
@@ -54,6 +57,8 @@ class Sim:
         _, err = self.process.communicate(timeout=10)
         words = err.split("re-anchored ")
         self.reanchored = int(words[1].split()[0]) if len(words) > 1 else None
+        factor = err.split("real-time factor ")
+        self.realtime_factor = float(factor[1].split()[0]) if len(factor) > 1 else None
 
 
 def _wave(q0: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
@@ -88,6 +93,7 @@ def run_direct(seconds: float, joint_motion: bool) -> dict:
     with Sim() as sim:
         robot = franky.Robot(HOST, realtime_config=franky.RealtimeConfig.Ignore)
         q0 = np.array(robot.state.q)
+        v_max = np.asarray(robot.joint_velocity_limit.get())  # franky refuses anything faster
         log = []
 
         def cycle(t: float) -> None:
@@ -96,13 +102,13 @@ def run_direct(seconds: float, joint_motion: bool) -> dict:
             if joint_motion:
                 robot.move(franky.JointMotion(target.tolist(), return_when_finished=False), asynchronous=True)
             else:
-                command = velocity + GAIN_PER_S * (target - q)
+                command = np.clip(velocity + GAIN_PER_S * (target - q), -v_max, v_max)
                 robot.move(franky.JointVelocityMotion(command, duration=franky.Duration(50)), asynchronous=True)
             log.append((t, target, q))
 
         _paced(seconds, cycle)
         robot.stop()
-    return {**_summary(log, q0), "sim_reanchored": sim.reanchored}
+    return {**_summary(log, q0), "sim_reanchored": sim.reanchored, "sim_realtime_factor": sim.realtime_factor}
 
 
 def run_driver(seconds: float) -> dict:
@@ -136,7 +142,7 @@ def run_driver(seconds: float) -> dict:
         stop.set()
         thread.join(timeout=5.0)
     return {**_summary(log, q0), "cpu_fraction": round(cpu_fraction, 4), "overruns": arm.overruns,
-            "sim_reanchored": sim.reanchored}
+            "sim_reanchored": sim.reanchored, "sim_realtime_factor": sim.realtime_factor}
 
 
 def main() -> None:

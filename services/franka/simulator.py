@@ -30,8 +30,9 @@ _REANCHOR_S = 0.05
 _SPACING_M = 3.0
 
 
-def serve(hosts: tuple[str, ...], stop: threading.Event, *, ready=lambda: None) -> int:
-    """Run the simulated arms until ``stop``; returns how often the loop re-anchored."""
+def serve(hosts: tuple[str, ...], stop: threading.Event, *, ready=lambda: None) -> tuple[int, float]:
+    """Run the simulated arms until ``stop``; returns how often the loop re-anchored and
+    the real-time factor (simulated over wall-clock time)."""
     from franky_sim import SimulationServer
     from franky_sim.mujoco_simulator import MujocoSimulator
 
@@ -44,13 +45,15 @@ def serve(hosts: tuple[str, ...], stop: threading.Event, *, ready=lambda: None) 
             if bound != list(hosts):
                 raise OSError(f"franky-sim bound {bound}, expected {list(hosts)} (address in use?)")
             ready()
-            deadline = time.monotonic()
+            deadline = started = time.monotonic()
+            ticks = 0
             while not stop.is_set():
                 for robot_server in server.robot_servers:
                     robot_server.process_commands()
                 sim.step()
                 for robot_server in server.robot_servers:
                     robot_server.send_state()
+                ticks += 1
                 deadline += TICK_S
                 wait_s = deadline - time.monotonic()
                 if wait_s > 0:
@@ -58,7 +61,7 @@ def serve(hosts: tuple[str, ...], stop: threading.Event, *, ready=lambda: None) 
                 elif wait_s < -_REANCHOR_S:
                     deadline = time.monotonic()
                     late += 1
-    return late
+    return late, ticks * TICK_S / max(time.monotonic() - started, 1e-9)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -70,8 +73,8 @@ def main(argv: list[str] | None = None) -> int:
     stop = threading.Event()
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, lambda *_: stop.set())
-    late = serve(hosts, stop, ready=lambda: print(f"franky-sim ready on {', '.join(hosts)}", flush=True))
-    print(f"franky-sim stopped; loop re-anchored {late} times", file=sys.stderr)
+    late, factor = serve(hosts, stop, ready=lambda: print(f"franky-sim ready on {', '.join(hosts)}", flush=True))
+    print(f"franky-sim stopped; loop re-anchored {late} times; real-time factor {factor:.3f}", file=sys.stderr)
     return 0
 
 
