@@ -43,12 +43,12 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
     from services.franka.cell import holding_postures, tcp_poses
     from services.sim.adapter import state_message
     from shared.config import section
-    from shared.contract import (Event, HandoverEnd, HandoverStart, HandoverStartDetail, ReceiverHands,
-                                 RobotCommand, RobotState)
+    from shared.contract import (FrankaConnection, FrankaFault, FrankaStream, HandoverEnd, HandoverStart,
+                                 HandoverStartDetail, ReceiverHands, RobotCommand, RobotState)
     from shared.episode import EpisodeGate
     from shared.sim.episode import EpisodeConfig, EpisodeReport
     from shared.gripper_policy import GripperConfig
-    from shared.franka import CellEpisodes, CellObserver, FrankaConfig, Measured, Started
+    from shared.franka import CellEpisodes, CellObserver, CellPhase, FrankaConfig, Measured, Started
     from shared.robot import MountConfig
     from shared.robot.franka_limits import arm_limits, franka_model
     from shared.runtime import ControlConfig, Ticker, service_node
@@ -84,7 +84,8 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
         publish_state = node.publisher(RobotState)
         announce_start = node.publisher(HandoverStart)
         announce_end = node.publisher(HandoverEnd)
-        events = {kind: node.publisher(Event, kind) for kind in ("franka_stream", "franka_connection", "franka_fault")}
+        events = {kind: (event, node.publisher(event)) for event in (FrankaStream, FrankaConnection, FrankaFault)
+                  for kind in [event.TOPIC.rsplit("/", 1)[1]]}
         for thread in threads:
             thread.start()
         LOG.info("driving %s arms: left %s, right %s", model.value, hosts["left"], hosts["right"])
@@ -93,7 +94,7 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
             while not node.stop.is_set():
                 for message in node.messages(until_s=ticker.next_s):
                     match message:
-                        case RobotCommand(q=q, gripper=gripper) if episodes.phase == "handing":
+                        case RobotCommand(q=q, gripper=gripper) if episodes.phase is CellPhase.HANDING:
                             if not gate.admits(message):
                                 node.counters.add("from_previous_handover")
                                 continue
@@ -106,12 +107,10 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
                         case ReceiverHands(left=left, right=right, object=obj):
                             receiver = (np.array(left), np.array(right))
                             tracked_object = None if obj is None else np.array(obj)
-                while not reports.empty():
-                    kind, detail = reports.get()
-                    events[kind].put(Event(kind=kind, detail=detail))
+                _announce(reports, events)
                 if any(arm.fault for arm in arms.values()):
                     break
-                if episodes.phase == "arming":
+                if episodes.phase is CellPhase.ARMING:
                     now_s = time.monotonic()
                     for i, side in enumerate(SIDES):
                         arms[side].offer(episodes.target_q[7 * i: 7 * i + 7], now_s)
@@ -121,7 +120,7 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
                 if any(r is None for r in readings) or any(h is None for h in hand_readings):
                     node.counters.add("state_unavailable")
                 else:
-                    _announce_streams(arms, readings, stream_state, events["franka_stream"])
+                    _announce_streams(arms, readings, stream_state, events)
                     q = np.concatenate([r.q for r in readings])
                     measured = Measured(
                         time_s=time.monotonic(), q=q, dq=np.concatenate([r.dq for r in readings]),
@@ -154,23 +153,28 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
             stop.set()
             for thread in threads:
                 thread.join(timeout=5.0)
-            while not reports.empty():
-                kind, detail = reports.get()
-                events[kind].put(Event(kind=kind, detail=detail))
+            _announce(reports, events)
     fault = next((arm.fault for arm in arms.values() if arm.fault), None)
     if fault is not None:
         raise fault
     return 0
 
 
-def _announce_streams(arms, readings, stream_state: dict[str, str], publisher) -> None:
-    """``event/franka_stream`` when an arm's stream goes silent (the watchdog stops it) or resumes."""
-    from shared.contract import Event
+def _announce(reports, events) -> None:
+    """Publish what the arm and hand threads reported (they must not touch the bus)."""
+    while not reports.empty():
+        kind, detail = reports.get()
+        event_type, publisher = events[kind]
+        publisher.put(event_type(detail=detail))
 
+
+def _announce_streams(arms, readings, stream_state: dict[str, str], events) -> None:
+    """``event/franka_stream`` when an arm's stream goes silent (the watchdog stops it) or resumes."""
+    event_type, publisher = events["franka_stream"]
     for side, reading in zip(SIDES, readings):
         now = "following" if reading.setpoint.following else "holding"
         if now != stream_state[side]:
             stream_state[side] = now
             detail = {"arm": side, "state": "resumed" if now == "following" else "stopped",
                       "watchdog_stops": arms[side].counts.watchdog_stops}
-            publisher.put(Event(kind="franka_stream", detail=detail))
+            publisher.put(event_type(detail=detail))

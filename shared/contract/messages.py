@@ -245,6 +245,65 @@ class HandoverEnd(TypedEvent):
 
 
 @dataclass(frozen=True, kw_only=True)
+class FrankaStreamDetail(Record):
+    """One arm's command stream went silent (the driver stopped the arm) or came back."""
+
+    arm: str = spec(Text(), doc="'left' or 'right'")
+    state: str = spec(Text(), doc="'stopped' (watchdog: brought to rest and held) or 'resumed'")
+    watchdog_stops: int = spec(Count(), doc="watchdog stops of this arm so far")
+
+
+@dataclass(frozen=True, kw_only=True)
+class FrankaStream(TypedEvent):
+    """``event/franka_stream``: the franka driver's watchdog stopped an arm, or it follows again."""
+
+    TOPIC: ClassVar[str] = "event/franka_stream"
+
+    kind: str = spec(Text(), doc="always 'franka_stream'", default="franka_stream")
+    detail: FrankaStreamDetail = spec(Nested(FrankaStreamDetail), doc="which arm, stopped or resumed")
+
+
+@dataclass(frozen=True, kw_only=True)
+class FrankaConnectionDetail(Record):
+    """An arm's (or its hand's) franky connection was made or lost."""
+
+    arm: str = spec(Text(), doc="'left' or 'right'")
+    host: str = spec(Text(), doc="the arm's FCI address")
+    connected: bool = spec(Flag(), doc="true: (re)connected; false: lost, retrying with back-off")
+    hand: bool = spec(Flag(), doc="the gripper's connection, not the arm's", default=False)
+    attempts: int | None = spec(Optional(Count()), doc="failed attempts before this connection", default=None)
+    error: str | None = spec(Optional(Text()), doc="why it was lost (exception type)", default=None)
+
+
+@dataclass(frozen=True, kw_only=True)
+class FrankaConnection(TypedEvent):
+    """``event/franka_connection``: an arm or hand connected, or its connection was lost."""
+
+    TOPIC: ClassVar[str] = "event/franka_connection"
+
+    kind: str = spec(Text(), doc="always 'franka_connection'", default="franka_connection")
+    detail: FrankaConnectionDetail = spec(Nested(FrankaConnectionDetail), doc="which arm, and what happened")
+
+
+@dataclass(frozen=True, kw_only=True)
+class FrankaFaultDetail(Record):
+    """Why the driver refuses to drive an arm."""
+
+    arm: str = spec(Text(), doc="'left' or 'right'")
+    error: str = spec(Text(), doc="e.g. the robot is not the configured robot.model")
+
+
+@dataclass(frozen=True, kw_only=True)
+class FrankaFault(TypedEvent):
+    """``event/franka_fault``: the franka driver will not drive this arm and exits."""
+
+    TOPIC: ClassVar[str] = "event/franka_fault"
+
+    kind: str = spec(Text(), doc="always 'franka_fault'", default="franka_fault")
+    detail: FrankaFaultDetail = spec(Nested(FrankaFaultDetail), doc="the arm and the reason")
+
+
+@dataclass(frozen=True, kw_only=True)
 class ServiceStats(Message):
     """Per-service counters, published once a second (key ``stats/<service>``)."""
 
@@ -263,5 +322,8 @@ MESSAGE_TYPES: tuple[type[Message], ...] = (
     Event,
     HandoverStart,
     HandoverEnd,
+    FrankaStream,
+    FrankaConnection,
+    FrankaFault,
     ServiceStats,
 )

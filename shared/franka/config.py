@@ -7,7 +7,6 @@ from dataclasses import dataclass, field
 
 from shared.errors import ConfigError
 from shared.franka.limiter import LimiterConfig
-from shared.objects import get_object
 
 REALTIME = ("ignore", "enforce")
 
@@ -54,8 +53,6 @@ class FrankaConfig:
     limiter: the safety bounds of the stream (``shared.franka.limiter``).
     reconnect_min_s / reconnect_max_s: a lost arm is retried after the min, doubling
         up to the max.
-    object: what the cell hands over (``handover_start`` names it; the arms go to the
-        simulator's holding posture for it before each handover).
     arm_tolerance_rad: the arms count as at that posture within this of it (per joint).
     receiver_touch_m: a receiver hand within this of the object's box holds it (no
         physics here: proximity from mocap stands in for contact).
@@ -71,7 +68,6 @@ class FrankaConfig:
     gripper: GripperDriveConfig = field(default_factory=GripperDriveConfig)
     reconnect_min_s: float = 0.2
     reconnect_max_s: float = 5.0
-    object: str = "clothes"
     arm_tolerance_rad: float = 0.01
     receiver_touch_m: float = 0.06
 
@@ -88,7 +84,6 @@ class FrankaConfig:
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ConfigError(f"franka.{name}={value} must be finite and > 0")
-        get_object(self.object)
         if not self.left_host or not self.right_host or self.left_host == self.right_host:
             raise ConfigError(f"franka: left_host and right_host must be two addresses, got "
                               f"{self.left_host!r}, {self.right_host!r}")

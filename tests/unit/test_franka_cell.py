@@ -158,5 +158,5 @@ def test_franka_config_refuses_what_cannot_drive_two_arms():
         FrankaConfig(left_host="127.0.0.2", right_host="127.0.0.2")
     with pytest.raises(ConfigError, match="realtime"):
         FrankaConfig(realtime="sometimes")
-    with pytest.raises(ConfigError):
-        FrankaConfig(object="piano")
+    with pytest.raises(ConfigError, match="reconnect"):
+        FrankaConfig(reconnect_min_s=2.0, reconnect_max_s=1.0)
