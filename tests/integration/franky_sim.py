@@ -68,9 +68,13 @@ class Trace:
     def events_of(self, kind: str) -> list[Event]:
         return [e for e in self.events if e.kind == kind]
 
-    def q_between(self, start_s: float, end_s: float) -> tuple[np.ndarray, np.ndarray]:
-        """(times, q (n, 14)) of the states received in [start_s, end_s) (monotonic clock)."""
-        rows = [(t, s.q) for t, s in self.states if start_s <= t < end_s]
+    def q_between(self, start_s: float, end_s: float, *, stamps: bool = False) -> tuple[np.ndarray, np.ndarray]:
+        """(times, q (n, 14)) of the states received in [start_s, end_s) (monotonic clock).
+
+        With ``stamps`` the times are the states' own stamps (the driver's clock when it
+        published them): evenly spaced, unlike receive times, which bunch on a loaded bus.
+        """
+        rows = [(s.stamp if stamps else t, s.q) for t, s in self.states if start_s <= t < end_s]
         return np.array([t for t, _ in rows]), np.array([q for _, q in rows])
 
 
