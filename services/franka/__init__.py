@@ -100,7 +100,8 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
                                 continue
                             now_s = time.monotonic()
                             for i, side in enumerate(SIDES):
-                                arms[side].offer(q[7 * i: 7 * i + 7], now_s)
+                                if not arms[side].offer(q[7 * i: 7 * i + 7], now_s):
+                                    node.counters.add(f"{side}_not_connected")
                                 hands[side].target(gripper[i])
                         case RobotCommand():
                             node.counters.add("ignored_while_arming")
