@@ -24,6 +24,7 @@ from typing import Any
 HELP = "two Franka arms through franky (libfranka): robot/command -> arms, measured robot/state"
 LOG = logging.getLogger("handover.franka")
 SIDES = ("left", "right")
+_SHUTDOWN_S = 3.0  # the links' brake (1 s) and their connections' close
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -152,8 +153,9 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
                     node.counters.add("overruns")
         finally:
             stop.set()
-            for thread in threads:
-                thread.join(timeout=5.0)
+            deadline_s = time.monotonic() + _SHUTDOWN_S
+            for thread in threads:  # a link blocked in franky (its robot gone) is left behind
+                thread.join(timeout=max(0.0, deadline_s - time.monotonic()))
             _announce(reports, events)
     fault = next((arm.fault for arm in arms.values() if arm.fault), None)
     if fault is not None:

@@ -26,6 +26,7 @@ from shared.robot.franka_limits import ArmLimits, FrankaModel, parse_arm_urdf
 LOG = logging.getLogger("handover.franka")
 Report = Callable[[str, dict], None]  # (event kind, detail)
 _GRIPPER_PERIOD_S = 0.02
+_BRAKE_S = 1.0  # longest a shutdown waits for an arm to come to rest (at half the limits: < 0.3 s)
 
 
 @dataclass(frozen=True)
@@ -165,7 +166,8 @@ class ArmLink:
         """On shutdown: let the limiter bring the arm to rest, then end the motion."""
         with self._lock:
             self.limiter.release()
-        for _ in range(round(2.0 / self.config.period_s)):
+        deadline_s = time.monotonic() + _BRAKE_S
+        while time.monotonic() < deadline_s:
             q = np.array(robot.state.q)
             with self._lock:
                 setpoint = self.limiter.step(time.monotonic(), q)
@@ -217,21 +219,23 @@ class HandLink:
         self.connected.clear()
 
     def _serve(self, gripper, stop: threading.Event) -> None:
-        pending = None
+        """Poll the hand and run each order to its end in this thread: franky's blocking
+        calls release the GIL, and unlike its ``*_async`` futures they raise when the hand
+        goes away instead of leaving a waiter behind."""
         drive = self.config.gripper
         while not stop.is_set():
             state = gripper.state
             self._reading = HandReading(float(state.width), bool(state.is_grasped))
-            if pending is not None and pending.wait(0.0):
-                if not pending.get():
-                    self.failed_orders += 1
-                pending = None
             with self._lock:
                 order = self.commander.next_order(measured_m=float(state.width), grasped=bool(state.is_grasped),
-                                                  busy=pending is not None)
+                                                  busy=False)
             if order is not None and order.action is GripAction.GRASP:
-                pending = gripper.grasp_async(order.width_m, drive.speed_mps, drive.force_n,
-                                              epsilon_inner=0.005, epsilon_outer=drive.grasp_epsilon_m)
+                done = gripper.grasp(order.width_m, drive.speed_mps, drive.force_n,
+                                     epsilon_inner=0.005, epsilon_outer=drive.grasp_epsilon_m)
             elif order is not None:
-                pending = gripper.move_async(order.width_m, drive.speed_mps)
+                # opening lets go at once: say so now, not when the fingers have arrived
+                self._reading = HandReading(float(state.width), False)
+                done = gripper.move(order.width_m, drive.speed_mps)
+            if order is not None and not done:
+                self.failed_orders += 1
             stop.wait(_GRIPPER_PERIOD_S)

@@ -81,7 +81,8 @@ def _still(probe: Probe, timeout_s: float, window_s: float = 0.5) -> np.ndarray:
 def test_driver_tracks_a_moving_stream_stops_when_it_goes_silent_and_resumes_without_a_jump(cell, arms):
     _driver(cell, arms, *NO_TIMEOUT, *WATCHDOG)
     with Probe(cell.endpoint, cell.cell) as probe:
-        hold = _armed(probe)
+        _armed(probe)
+        hold = _still(probe, 20.0)
         amplitude = np.zeros(14)
         amplitude[[0, 3, 7, 10]] = 0.15  # both shoulders and elbows, 0.15 rad at 0.5 Hz
         start = time.monotonic()
