@@ -114,11 +114,11 @@ def run_direct(seconds: float, joint_motion: bool) -> dict:
 def run_driver(seconds: float) -> dict:
     from services.franka.arm import ArmLink
     from shared.franka import FrankaConfig
-    from shared.robot.franka_limits import FrankaModel, arm_limits
+    from shared.robot.franka_limits import FrankaModel, for_model
 
     config = FrankaConfig(left_host=HOST, right_host="127.0.0.31", rate_hz=RATE_HZ)
     with Sim() as sim:
-        arm = ArmLink("left", HOST, FrankaModel.FR3, arm_limits("fr3"), config, lambda kind, detail: None)
+        arm = ArmLink("left", HOST, FrankaModel.FR3, for_model("fr3"), config, lambda kind, detail: None)
         stop = threading.Event()
         thread = threading.Thread(target=arm.run, args=(stop,), daemon=True)
         thread.start()

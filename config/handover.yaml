@@ -17,7 +17,7 @@ router:
   zenoh_config: zenoh/router.json5
 
 control:
-  rate_hz: 50.0          # mocap frames, plans, IK commands and sim state per second
+  rate_hz: 120.0         # mocap frames, plans, IK commands and sim state per second (OptiTrack's rate)
 
 robot:                   # the bimanual mount; IK and simulator build the same model from it
   base_height_m: 1.45    # arms hang from a shoulder bar at this height
@@ -61,6 +61,7 @@ gripper:                 # when the robot lets go
 hsmm:                    # the learned controller
   model: models/hsmm/default.npz   # relative to the repository root
   max_speed_mps: 1.2
+  transfer_coupling_s: 0.15        # transfer state pulls the hands to the receiver's in this time (null: off)
 
 baseline:                # the paper's comparison controller
   speed_limit_mps: 0.5
@@ -75,8 +76,7 @@ planning:                # bounds both planners put on the planned hands (shared
   object_clearance_m: 0.08       # a held object's back face stays this far in front of the arms (x = 0)
 
 sim:                     # the MuJoCo cell (see docs/sim.md for every gain)
-  timestep_s: 0.002      # physics at 500 Hz
-  velocity_feedforward: false  # true: servos track the commanded trajectory (2-3x the pace, docs/sim.md)
+  timestep_s: 0.001      # physics and the arms' jerk-limited joint generator at 1 kHz, as on a Franka (docs/sim.md)
   attach_distance_m: 0.01
   drop_height_m: 0.2
 

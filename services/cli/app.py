@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import argparse
 
-from services.cli import bus_tools, learning_tools, recording_tools, run
+from services.cli import bus_tools, check_tools, learning_tools, recording_tools, run
 from services.cli.demo import command as demo
 from services.launch import guarded
 
@@ -23,6 +23,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_run_command(subparsers)
     bus_tools.add_commands(subparsers)
     recording_tools.add_commands(subparsers)
+    check_tools.add_commands(subparsers)
     learning_tools.add_commands(subparsers)
     demo.add_command(subparsers)
     return parser

@@ -51,7 +51,7 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
     from shared.gripper_policy import GripperConfig
     from shared.franka import CellEpisodes, CellObserver, CellPhase, FrankaConfig, Measured, Started
     from shared.robot import MountConfig
-    from shared.robot.franka_limits import arm_limits, franka_model
+    from shared.robot.franka_limits import for_model, franka_model
     from shared.runtime import ControlConfig, Ticker, service_node
 
     config = section(tree, "franka", FrankaConfig)
@@ -70,7 +70,7 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
     observer = CellObserver(episodes.obj, touch_m=config.receiver_touch_m)
     reports: queue.Queue[tuple[str, dict]] = queue.Queue()
     report = lambda kind, detail: reports.put((kind, detail))  # noqa: E731 (called from the arm threads)
-    arms = {side: ArmLink(side, hosts[side], model, arm_limits(model), config, report) for side in SIDES}
+    arms = {side: ArmLink(side, hosts[side], model, for_model(model), config, report) for side in SIDES}
     hands = {side: HandLink(side, hosts[side], config, report) for side in SIDES}
     stop = threading.Event()
     threads = [threading.Thread(target=link.run, args=(stop,), name=f"franka-{kind}-{side}", daemon=True)

@@ -21,7 +21,7 @@ import numpy as np
 
 from shared.errors import ConfigError
 from shared.franka import ArmLimiter, FrankaConfig, GripAction, GripperCommander, LimiterCounts, Setpoint
-from shared.robot.franka_limits import ArmLimits, FrankaModel, parse_arm_urdf
+from shared.robot.franka_limits import FrankaLimits, FrankaModel, parse_arm_urdf
 
 LOG = logging.getLogger("handover.franka")
 Report = Callable[[str, dict], None]  # (event kind, detail)
@@ -60,7 +60,7 @@ class _Backoff:
         self.delay_s, self.attempts = self._min_s, 0
 
 
-def connected_limits(robot, model: FrankaModel, table: ArmLimits) -> ArmLimits:
+def connected_limits(robot, model: FrankaModel, table: FrankaLimits) -> FrankaLimits:
     """The table's limits, narrowed by what the connected robot says (its URDF and
     franky's velocity limit); ConfigError when the robot is another model."""
     urdf = parse_arm_urdf(robot.model_urdf)
@@ -74,7 +74,7 @@ def connected_limits(robot, model: FrankaModel, table: ArmLimits) -> ArmLimits:
 class ArmLink:
     """The joint stream of one arm (``run`` is the thread's body)."""
 
-    def __init__(self, side: str, host: str, model: FrankaModel, limits: ArmLimits,
+    def __init__(self, side: str, host: str, model: FrankaModel, limits: FrankaLimits,
                  config: FrankaConfig, report: Report) -> None:
         self.side, self.host, self.model = side, host, model
         self.config = config
@@ -132,7 +132,7 @@ class ArmLink:
                 stop.wait(delay_s)
         self.connected.clear()
 
-    def _seed(self, robot, limits: ArmLimits) -> None:
+    def _seed(self, robot, limits: FrankaLimits) -> None:
         state = robot.state
         with self._lock:
             self.limiter = ArmLimiter(limits, self.config.limiter, self.counts)

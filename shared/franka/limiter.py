@@ -32,7 +32,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from shared.errors import ConfigError
-from shared.robot.franka_limits import ARM_JOINTS, ArmLimits
+from shared.robot.franka_limits import FrankaLimits
+from shared.robot.limits import ARM_DOF as ARM_JOINTS
 
 _TOL = 1e-9
 
@@ -112,14 +113,14 @@ class _Command:
 class ArmLimiter:
     """The safe stream of one arm; see the module docstring."""
 
-    def __init__(self, limits: ArmLimits, config: LimiterConfig = LimiterConfig(),
+    def __init__(self, limits: FrankaLimits, config: LimiterConfig = LimiterConfig(),
                  counts: LimiterCounts | None = None) -> None:
         self.limits = limits
         self.config = config
-        self._lower, self._upper = limits.array("lower"), limits.array("upper")
-        self._v_max = limits.array("velocity") * config.velocity_scale
-        self._a_max = limits.array("acceleration") * config.acceleration_scale
-        self._v_stream_max = limits.array("velocity")
+        self._lower, self._upper = limits.array("lower_rad"), limits.array("upper_rad")
+        self._v_max = limits.array("velocity_rad_s") * config.velocity_scale
+        self._a_max = limits.array("acceleration_rad_s2") * config.acceleration_scale
+        self._v_stream_max = limits.array("velocity_rad_s")
         self.counts = counts if counts is not None else LimiterCounts()
         self._q: np.ndarray | None = None
         self._v = np.zeros(ARM_JOINTS)

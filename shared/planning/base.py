@@ -165,7 +165,7 @@ class IntegratingPlanner(Planner):
             v_left, v_right, phase = zero, zero, self._last_phase.copy()
         else:
             obj = obs.object if obs.object is not None and np.all(np.isfinite(obs.object)) else 0.5 * (left + right)
-            v_left, v_right, phase = self._velocities(rl, rr, left, right, obj, obs.robot_holds)
+            v_left, v_right, phase = self._velocities(rl, rr, left, right, obj, obs.robot_holds, obs.contact_x_m)
             if obs.robot_holds and obs.contact_x_m is not None:
                 v_left, v_right = self._approach_limited(v_left, v_right, rl, rr, obj, obs.contact_x_m)
         v_left, v_right = self._accel_limited("left", v_left), self._accel_limited("right", v_right)
@@ -229,6 +229,6 @@ class IntegratingPlanner(Planner):
 
     @abstractmethod
     def _velocities(self, rl: NDArray[np.float64], rr: NDArray[np.float64], left: NDArray[np.float64],
-                    right: NDArray[np.float64], obj: NDArray[np.float64],
-                    robot_holds: bool) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+                    right: NDArray[np.float64], obj: NDArray[np.float64], robot_holds: bool,
+                    contact_x_m: float | None) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """(velocity_left, velocity_right, phase) for finite inputs."""

@@ -33,7 +33,7 @@ class BaselinePlanner(IntegratingPlanner):
         self._home: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
         self._last_gaps_m: NDArray[np.float64] | None = None
 
-    def _velocities(self, rl, rr, left, right, obj, robot_holds):  # type: ignore[no-untyped-def]
+    def _velocities(self, rl, rr, left, right, obj, robot_holds, contact_x_m):  # type: ignore[no-untyped-def]
         if self._home is None:
             self._home = (left.copy(), right.copy())
         dt_s = 1.0 / self.rate_hz

@@ -39,7 +39,7 @@ class LoggedSample:
 class McapLog:
     """Appends samples to an MCAP file; thread-safe (Zenoh callbacks come from many threads)."""
 
-    def __init__(self, path: Path, *, chunk_size: int = 256 * 1024) -> None:
+    def __init__(self, path: Path, *, chunk_size: int = 64 * 1024) -> None:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         try:
@@ -63,6 +63,12 @@ class McapLog:
                 publish_time=sample.log_time_ns, sequence=self.count,
             )
             self.count += 1
+
+    def write_metadata(self, name: str, metadata: dict[str, str]) -> None:
+        """A metadata record (outside the chunks, on disk at once: a killed recorder keeps it)."""
+        with self._lock:
+            self._writer.add_metadata(name, metadata)
+            self._stream.flush()
 
     def close(self) -> None:
         with self._lock:

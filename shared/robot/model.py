@@ -29,7 +29,7 @@ from shared.robot.assets import (
     panda_urdf_path,
     resolve_package_uri,
 )
-from shared.robot.franka_limits import FrankaModel, arm_limits
+from shared.robot.franka_limits import FrankaModel, for_model
 from shared.robot.mount import MountConfig, arm_base_positions, base_rpy
 
 ROOT_LINK = "torso"
@@ -111,14 +111,14 @@ def _mount_joint(config: MountConfig, side: str, prefix: str, position: tuple[fl
 def _apply_arm_limits(robot: ET.Element, config: MountConfig) -> None:
     """Write the model's datasheet position and velocity limits into the arm joints
     (the Panda description's kinematics are the FR3's too; only the limits differ)."""
-    limits = arm_limits(config.model)
+    limits = for_model(config.model)
     joints = {joint.get("name"): joint for joint in robot.findall("joint")}
     for prefix in (config.left_prefix, config.right_prefix):
         for i in range(7):
             limit = joints[f"{prefix}joint{i + 1}"].find("limit")
-            limit.set("lower", repr(limits.lower[i]))
-            limit.set("upper", repr(limits.upper[i]))
-            limit.set("velocity", repr(limits.velocity[i]))
+            limit.set("lower", repr(limits.lower_rad[i]))
+            limit.set("upper", repr(limits.upper_rad[i]))
+            limit.set("velocity", repr(limits.velocity_rad_s[i]))
 
 
 def build_urdf_tree(config: MountConfig) -> ET.ElementTree:

@@ -15,7 +15,6 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from shared.errors import ConfigError
-from shared.robot.franka_limits import franka_model
 
 _MIRROR_Y = np.diag([1.0, -1.0, 1.0])
 
@@ -31,7 +30,8 @@ class MountConfig:
     collision: "primitive" (spheres/cylinders, fast and robust distances) or
         "mesh" (the wheel's collision STL meshes).
     model: the arms, "panda" or "fr3": same kinematics, different joint limits
-        (``shared.robot.franka_limits``); the generated URDF carries that model's limits.
+        (``shared.robot.franka_limits``); the generated URDF carries that model's limits
+        (an unknown model is refused there, with the valid ones).
     """
 
     base_height_m: float = 1.45
@@ -57,7 +57,6 @@ class MountConfig:
             )
         if self.collision not in ("primitive", "mesh"):
             raise ConfigError(f"collision={self.collision!r}; valid: 'primitive', 'mesh'")
-        franka_model(self.model)
 
     def as_dict(self) -> dict[str, object]:
         """Plain mapping, stable across runs (used for the cache key)."""

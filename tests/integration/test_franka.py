@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from services.cli.demo.cell import wait_for_services
-from shared.robot.franka_limits import FR3_LIMITS, PANDA_LIMITS
+from shared.robot.franka_limits import FR3, PANDA
 from tests.integration.franky_sim import FrankySim, Probe
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
@@ -27,7 +27,7 @@ WATCHDOG = ("--set", "franka.limiter.watchdog_s=0.5")
 # The streamed velocity never exceeds the model's limit as the driver narrowed it (franky
 # reports the Panda's for any arm); the reference stays below velocity_scale of it, and
 # the position correction may add up to the rest while franky-sim's arm trails it.
-STREAM_BOUND = np.minimum(FR3_LIMITS.array("velocity"), PANDA_LIMITS.array("velocity"))
+STREAM_BOUND = np.minimum(FR3.array("velocity_rad_s"), PANDA.array("velocity_rad_s"))
 
 
 @pytest.fixture(scope="module")
@@ -138,7 +138,7 @@ def test_out_of_range_commands_are_clipped_and_counted_and_the_hands_open_and_cl
         assert counters["left_clipped_position"] > 0
         assert counters["right_clipped_velocity"] > 0
         state = probe.latest_state()
-        assert state.q[3] <= FR3_LIMITS.upper[3] + 0.01
+        assert state.q[3] <= FR3.upper_rad[3] + 0.01
         assert _within_bound(_speeds(probe, time.monotonic() - 3.0, time.monotonic()))
 
         probe.stream(lambda t: (hold, [0.08, 0.08]))
@@ -200,8 +200,8 @@ def test_the_ik_tcp_is_the_tcp_the_robot_measures():
         ik = BimanualIK(IkConfig(mount=mount, self_collisions=False))
         rng = np.random.default_rng(0)
         for _ in range(3):
-            target = rng.uniform(FR3_LIMITS.array("lower") * 0.5 + FR3_LIMITS.array("upper") * 0.5 - 0.4,
-                                 FR3_LIMITS.array("lower") * 0.5 + FR3_LIMITS.array("upper") * 0.5 + 0.4)
+            target = rng.uniform(FR3.array("lower_rad") * 0.5 + FR3.array("upper_rad") * 0.5 - 0.4,
+                                 FR3.array("lower_rad") * 0.5 + FR3.array("upper_rad") * 0.5 + 0.4)
             robot.move(franky.JointMotion(target.tolist()))
             state = robot.state
             q_arm = np.array(state.q_d)

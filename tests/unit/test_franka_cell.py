@@ -24,18 +24,18 @@ from shared.franka import (
 from shared.objects import get_object
 from shared.robot import MountConfig, arm_joint_limits, bimanual_urdf
 from shared.robot.assets import panda_urdf_path
-from shared.robot.franka_limits import FR3_LIMITS, PANDA_LIMITS, arm_limits, parse_arm_urdf
+from shared.robot.franka_limits import FR3, PANDA, for_model, parse_arm_urdf
 
 
 def test_the_generated_model_carries_the_chosen_arms_limits():
-    for model, table in (("panda", PANDA_LIMITS), ("fr3", FR3_LIMITS)):
+    for model, table in (("panda", PANDA), ("fr3", FR3)):
         mount = MountConfig(model=model)
         limits = arm_joint_limits(bimanual_urdf(mount), mount)
-        np.testing.assert_allclose(limits.lower, np.tile(table.lower, 2))
-        np.testing.assert_allclose(limits.upper, np.tile(table.upper, 2))
-        np.testing.assert_allclose(limits.velocity, np.tile(table.velocity, 2))
-    with pytest.raises(ConfigError, match="valid: panda, fr3"):
-        MountConfig(model="ur5")
+        np.testing.assert_allclose(limits.lower, np.tile(table.lower_rad, 2))
+        np.testing.assert_allclose(limits.upper, np.tile(table.upper_rad, 2))
+        np.testing.assert_allclose(limits.velocity, np.tile(table.velocity_rad_s, 2))
+    with pytest.raises(ConfigError, match="valid: fr3, panda"):
+        bimanual_urdf(MountConfig(model="ur5"))
 
 
 def test_the_panda_table_is_the_panda_description_and_the_fr3_kinematics_are_the_pandas():
@@ -43,17 +43,17 @@ def test_the_panda_table_is_the_panda_description_and_the_fr3_kinematics_are_the
     (shipped by franky-sim) has the Panda's joint origins and axes, and limits at least
     as wide as the FR3 datasheet's (the driver takes the narrower of the two)."""
     panda = parse_arm_urdf(panda_urdf_path().read_text())
-    np.testing.assert_allclose(panda.lower, PANDA_LIMITS.lower)
-    np.testing.assert_allclose(panda.upper, PANDA_LIMITS.upper)
-    np.testing.assert_allclose(panda.velocity, PANDA_LIMITS.velocity)
+    np.testing.assert_allclose(panda.lower, PANDA.lower_rad)
+    np.testing.assert_allclose(panda.upper, PANDA.upper_rad)
+    np.testing.assert_allclose(panda.velocity, PANDA.velocity_rad_s)
     franky_sim = pytest.importorskip("franky_sim")
     from pathlib import Path
 
     fr3_path = Path(franky_sim.__file__).parent / "assets" / "fr3_clean.urdf"
     fr3 = parse_arm_urdf(fr3_path.read_text())
     assert fr3.model is not None and fr3.model.value == "fr3"
-    assert np.all(fr3.lower <= np.array(FR3_LIMITS.lower)) and np.all(fr3.upper >= np.array(FR3_LIMITS.upper))
-    np.testing.assert_allclose(fr3.velocity, FR3_LIMITS.velocity)
+    assert np.all(fr3.lower <= np.array(FR3.lower_rad)) and np.all(fr3.upper >= np.array(FR3.upper_rad))
+    np.testing.assert_allclose(fr3.velocity, FR3.velocity_rad_s)
 
     def origins(path, prefix):
         joints = {j.get("name"): j for j in ET.parse(path).getroot().findall("joint")}
@@ -71,9 +71,9 @@ def test_the_panda_table_is_the_panda_description_and_the_fr3_kinematics_are_the
 
 def test_limits_only_narrow_and_a_broken_urdf_is_a_clear_error():
     wide = np.full(7, 10.0)
-    assert arm_limits("FR3").narrowed(lower=-wide, upper=wide, velocity=wide) == FR3_LIMITS
-    narrowed = FR3_LIMITS.narrowed(velocity=np.full(7, 1.0))
-    assert narrowed.velocity == (1.0,) * 7 and narrowed.lower == FR3_LIMITS.lower
+    assert for_model("FR3").narrowed(lower=-wide, upper=wide, velocity=wide) == FR3
+    narrowed = FR3.narrowed(velocity=np.full(7, 1.0))
+    assert narrowed.velocity_rad_s == (1.0,) * 7 and narrowed.lower_rad == FR3.lower_rad
     with pytest.raises(RobotModelError, match="joint2"):
         parse_arm_urdf('<robot name="x"><joint name="joint1"><limit lower="0" upper="1" velocity="1"/></joint></robot>')
     with pytest.raises(RobotModelError, match="parse"):

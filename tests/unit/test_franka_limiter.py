@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from shared.errors import ConfigError
 from shared.franka import ArmLimiter, LimiterConfig
-from shared.robot.franka_limits import FR3_LIMITS, PANDA_LIMITS
+from shared.robot.franka_limits import FR3, PANDA
 
 DT = 1.0 / 120.0
 Q0 = np.array([0.0, -0.5, 0.0, -2.0, 0.0, 1.8, 0.5])
@@ -36,12 +36,12 @@ def limiter_reference(limiter: ArmLimiter) -> np.ndarray:
 
 
 def _bounds(limits, config):
-    return limits.array("velocity") * config.velocity_scale, limits.array("acceleration") * config.acceleration_scale
+    return limits.array("velocity_rad_s") * config.velocity_scale, limits.array("acceleration_rad_s2") * config.acceleration_scale
 
 
 def test_a_moving_command_stream_is_followed_closely():
     config = LimiterConfig()
-    limiter = ArmLimiter(FR3_LIMITS, config)
+    limiter = ArmLimiter(FR3, config)
     limiter.reset(Q0, 0.0)
     amplitude = np.array([0.3, 0.0, 0.0, 0.2, 0.0, 0.0, 0.3])
     wave = lambda t: Q0 + amplitude * np.sin(2 * np.pi * 0.5 * t)  # noqa: E731
@@ -54,27 +54,27 @@ def test_a_moving_command_stream_is_followed_closely():
 
 @settings(max_examples=40, deadline=None)
 @given(st.lists(st.lists(st.floats(-6.0, 6.0), min_size=7, max_size=7), min_size=1, max_size=12),
-       st.sampled_from([PANDA_LIMITS, FR3_LIMITS]))
+       st.sampled_from([PANDA, FR3]))
 def test_no_command_makes_the_reference_jump_or_leave_the_limits(targets, limits):
     """Whatever arrives (jumps of any size, out-of-range joints), the reference keeps
     every joint within range, below the velocity bound and within the acceleration bound."""
     config = LimiterConfig()
     limiter = ArmLimiter(limits, config)
-    limiter.reset(np.clip(Q0, limits.lower, limits.upper), 0.0)
+    limiter.reset(np.clip(Q0, limits.lower_rad, limits.upper_rad), 0.0)
     v_max, a_max = _bounds(limits, config)
     targets = [np.array(t) for t in targets]
     out = _run(limiter, lambda t: targets[min(int(t / 0.25), len(targets) - 1)], seconds=3.0)
     previous = np.zeros(7)
     for _, sp in out:
-        assert np.all(sp.q_ref >= limits.array("lower") - 1e-9) and np.all(sp.q_ref <= limits.array("upper") + 1e-9)
+        assert np.all(sp.q_ref >= limits.array("lower_rad") - 1e-9) and np.all(sp.q_ref <= limits.array("upper_rad") + 1e-9)
         assert np.all(np.abs(sp.v_ref) <= v_max + 1e-9)
         assert np.all(np.abs(sp.v_ref - previous) <= a_max * DT + 1e-9)
-        assert np.all(np.abs(sp.velocity) <= limits.array("velocity") + 1e-9)
+        assert np.all(np.abs(sp.velocity) <= limits.array("velocity_rad_s") + 1e-9)
         previous = sp.v_ref
 
 
 def test_out_of_range_and_fast_commands_are_clipped_and_counted():
-    limiter = ArmLimiter(FR3_LIMITS, LimiterConfig())
+    limiter = ArmLimiter(FR3, LimiterConfig())
     limiter.reset(Q0, 0.0)
     beyond = Q0.copy()
     beyond[3] = 0.5  # joint 4 must stay below -0.1518 on an FR3
@@ -82,20 +82,20 @@ def test_out_of_range_and_fast_commands_are_clipped_and_counted():
     assert limiter.counts.clipped_position == 1
     for i in range(240):
         setpoint = limiter.step(i * DT, limiter_reference(limiter))
-    assert setpoint.q_ref[3] <= FR3_LIMITS.upper[3] + 1e-9
+    assert setpoint.q_ref[3] <= FR3.upper_rad[3] + 1e-9
     limiter.step(2.0, limiter_reference(limiter))
     limiter.command(Q0, 2.0)
     limiter.command(Q0 + 1.0, 2.02)  # a 1 rad step in one bus period: 50 rad/s asked for
     assert limiter.counts.clipped_velocity == 1
     setpoint = limiter.step(2.02 + DT, limiter_reference(limiter))
-    assert np.all(np.abs(setpoint.v_ref) <= FR3_LIMITS.array("acceleration") * 0.5 * (0.02 + DT) + 1e-9)
+    assert np.all(np.abs(setpoint.v_ref) <= FR3.array("acceleration_rad_s2") * 0.5 * (0.02 + DT) + 1e-9)
 
 
 def test_a_silent_stream_brings_the_arm_to_a_smooth_stop_and_the_return_resumes_without_a_jump():
     config = LimiterConfig()
-    limiter = ArmLimiter(FR3_LIMITS, config)
+    limiter = ArmLimiter(FR3, config)
     limiter.reset(Q0, 0.0)
-    v_max, a_max = _bounds(FR3_LIMITS, config)
+    v_max, a_max = _bounds(FR3, config)
     ramp = lambda t: Q0 + 0.4 * t  # noqa: E731  (0.4 rad/s on every joint)
     moving = _run(limiter, ramp, seconds=1.0)
     assert moving[-1][1].following and np.all(np.abs(moving[-1][1].v_ref) > 0.3)
@@ -119,7 +119,7 @@ def test_a_silent_stream_brings_the_arm_to_a_smooth_stop_and_the_return_resumes_
 
 
 def test_reset_forgets_every_command_from_before_the_reconnect():
-    limiter = ArmLimiter(FR3_LIMITS, LimiterConfig())
+    limiter = ArmLimiter(FR3, LimiterConfig())
     limiter.reset(Q0, 0.0)
     limiter.command(Q0 + 0.5, 0.5)
     limiter.reset(Q0 - 0.2, 1.0)  # reconnected: the arm is somewhere else now
@@ -131,19 +131,19 @@ def test_reset_forgets_every_command_from_before_the_reconnect():
 
 
 def test_the_streamed_velocity_corrects_toward_the_reference_within_the_velocity_limit():
-    limiter = ArmLimiter(FR3_LIMITS, LimiterConfig(gain_per_s=20.0))
+    limiter = ArmLimiter(FR3, LimiterConfig(gain_per_s=20.0))
     limiter.reset(Q0, 0.0)
     lagging = Q0 - 0.01
     setpoint = limiter.step(DT, lagging)
     assert np.allclose(setpoint.velocity, 20.0 * 0.01)
     far = Q0 - 1.0
     setpoint = limiter.step(2 * DT, far)
-    assert np.allclose(np.abs(setpoint.velocity), FR3_LIMITS.array("velocity"))
+    assert np.allclose(np.abs(setpoint.velocity), FR3.array("velocity_rad_s"))
     assert limiter.counts.clipped_stream == 1
 
 
 def test_bad_input_is_refused_and_counted_never_raised():
-    limiter = ArmLimiter(PANDA_LIMITS, LimiterConfig())
+    limiter = ArmLimiter(PANDA, LimiterConfig())
     limiter.reset(Q0, 0.0)
     for bad in ([np.nan] * 7, [0.0] * 6, "seven", None):
         assert not limiter.command(bad, 0.1)
@@ -156,6 +156,6 @@ def test_config_and_seeding_errors_are_clear():
     with pytest.raises(ConfigError, match="velocity_scale"):
         LimiterConfig(velocity_scale=1.5)
     with pytest.raises(ConfigError, match="before reset"):
-        ArmLimiter(FR3_LIMITS).step(0.0, Q0)
+        ArmLimiter(FR3).step(0.0, Q0)
     with pytest.raises(ConfigError, match="finite"):
-        ArmLimiter(FR3_LIMITS).reset([np.nan] * 7, 0.0)
+        ArmLimiter(FR3).reset([np.nan] * 7, 0.0)
