@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import argparse
 
-from services.cli import bus_tools, check_tools, learning_tools, recording_tools, run
+from services.cli import bus_tools, check_tools, learning_tools, recording_tools, run, secrets_tool
 from services.cli.demo import command as demo
 from services.launch import guarded
 
@@ -26,6 +26,7 @@ def build_parser() -> argparse.ArgumentParser:
     check_tools.add_commands(subparsers)
     learning_tools.add_commands(subparsers)
     demo.add_command(subparsers)
+    secrets_tool.add_commands(subparsers)
     return parser
 
 

@@ -18,6 +18,12 @@ from shared.errors import ContractError
 
 MAX_TEXT_CHARS = 256
 MAX_MAP_ENTRIES = 64
+MAX_TRACE_STAGES = 16
+STAGE_NAME_CHARS = 32
+
+
+def _norm(values: tuple[float, ...]) -> float:
+    return math.hypot(*values)
 
 
 def _is_number(value: Any) -> bool:
@@ -136,10 +142,13 @@ class Probabilities(Vector):
 
     def check(self, name: str, value: Any) -> tuple[float, ...]:
         probabilities = super().check(name, value)
-        total = math.fsum(probabilities)
-        if abs(total - 1.0) > self.tolerance:
-            raise ContractError(f"field '{name}': probabilities sum to {total:.6f}, not 1")
+        if not self.holds(probabilities):
+            raise ContractError(f"field '{name}': probabilities sum to {math.fsum(probabilities):.6f}, not 1")
         return probabilities
+
+    def holds(self, probabilities: tuple[float, ...]) -> bool:
+        """Whether checked entries sum to one within the tolerance."""
+        return abs(math.fsum(probabilities) - 1.0) <= self.tolerance
 
     def describe(self) -> str:
         return f"[{self.length}] probability"
@@ -154,10 +163,13 @@ class UnitQuaternion(Vector):
 
     def check(self, name: str, value: Any) -> tuple[float, ...]:
         quaternion = super().check(name, value)
-        norm = math.sqrt(math.fsum(c * c for c in quaternion))
-        if abs(norm - 1.0) > self.tolerance:
-            raise ContractError(f"field '{name}': quaternion norm {norm:.6f}, not 1")
+        if not self.holds(quaternion):
+            raise ContractError(f"field '{name}': quaternion norm {_norm(quaternion):.6f}, not 1")
         return quaternion
+
+    def holds(self, quaternion: tuple[float, ...]) -> bool:
+        """Whether checked components have unit norm within the tolerance."""
+        return abs(_norm(quaternion) - 1.0) <= self.tolerance
 
     def describe(self) -> str:
         return "[4] unit quaternion"
@@ -214,3 +226,25 @@ class Scalar(FieldSpec):
 
     def describe(self) -> str:
         return "number, bool or str"
+
+
+@dataclass(frozen=True)
+class StageTimes(FieldSpec):
+    """A latency trace: up to ``MAX_TRACE_STAGES`` rows ``[stage, received_s, published_s]``
+    (a short name and two finite wall-clock stamps), oldest stage first."""
+
+    stamp: Real = Real(0.0, 1e12)
+
+    def check(self, name: str, value: Any) -> tuple[tuple[str, float, float], ...]:
+        if not isinstance(value, (list, tuple)) or len(value) > MAX_TRACE_STAGES:
+            raise ContractError(f"field '{name}': expected at most {MAX_TRACE_STAGES} [stage, received_s, published_s] rows")
+        rows = []
+        for i, row in enumerate(value):
+            if not isinstance(row, (list, tuple)) or len(row) != 3:
+                raise ContractError(f"field '{name}[{i}]': expected [stage, received_s, published_s]")
+            stage = Text(STAGE_NAME_CHARS).check(f"{name}[{i}][0]", row[0])
+            rows.append((stage, self.stamp.check(f"{name}[{i}][1]", row[1]), self.stamp.check(f"{name}[{i}][2]", row[2])))
+        return tuple(rows)
+
+    def describe(self) -> str:
+        return f"[<= {MAX_TRACE_STAGES}] [stage, received_s, published_s]"

@@ -13,16 +13,9 @@ from shared.contract import ReceiverHands, RobotCommand, RobotState
 from services.cli.demo.cell import LocalCell
 from shared.monitoring.monitor import CellMonitor
 from shared.robot import arm_joint_limits, bimanual_urdf
+from tests.conftest import wait_for
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
-
-
-def _wait(predicate, timeout_s: float, what: str) -> None:
-    deadline = time.monotonic() + timeout_s
-    while not predicate():
-        if time.monotonic() > deadline:
-            raise AssertionError(f"timed out waiting for {what}")
-        time.sleep(0.2)
 
 
 def test_robot_holds_the_object_still_when_mocap_dies(tmp_path):
@@ -40,7 +33,7 @@ def test_robot_holds_the_object_still_when_mocap_dies(tmp_path):
                     and frames[-1].message.phase == "reach" and all(states[-1].message.held_by_robot)
                     and not any(states[-1].message.held_by_receiver))
 
-        _wait(mid_reach, 90, "the robot moving toward a reaching receiver")
+        wait_for(mid_reach, 90, "the robot moving toward a reaching receiver")
         cell.processes["mocap"].send_signal(signal.SIGKILL)
         killed_s = time.time()
         time.sleep(4.0)
