@@ -48,8 +48,8 @@ class LimiterConfig:
     gain_per_s: position correction of the streamed velocity toward the reference
         [1/s]; it removes the arm's tracking error without a lag.
     watchdog_s: a command older than this is not followed any more: smooth stop, hold.
-    command_velocity_s: consecutive commands closer than this in time are not used to
-        estimate the stream's velocity (bus bunching would give spikes).
+    command_velocity_s: the stream's velocity is measured between commands at least this
+        far apart (at a 120 Hz bus rate, bunched arrivals a few ms apart would give spikes).
     extrapolate_s: the newest target is carried forward along the stream's velocity
         for at most this long (about one bus period): between commands the arm keeps
         moving, and a stream that stops cannot carry it further than this.
@@ -59,7 +59,7 @@ class LimiterConfig:
     acceleration_scale: float = 0.5
     gain_per_s: float = 20.0
     watchdog_s: float = 0.2
-    command_velocity_s: float = 0.004
+    command_velocity_s: float = 0.015
     extrapolate_s: float = 0.03
 
     def __post_init__(self) -> None:
@@ -127,6 +127,7 @@ class ArmLimiter:
         self._last_s: float | None = None
         self._valid_after_s = -math.inf
         self._command: _Command | None = None
+        self._anchor: _Command | None = None  # the command the stream's velocity is measured from
         self._following = False
         self._stopped = True
 
@@ -148,7 +149,7 @@ class ArmLimiter:
         self._v = np.zeros(ARM_JOINTS)
         self._last_s = now_s
         self._valid_after_s = now_s
-        self._command = None
+        self._command = self._anchor = None
         self._following = False
         self._stopped = True
 
@@ -170,20 +171,25 @@ class ArmLimiter:
         clipped = np.clip(q, self._lower, self._upper)
         if np.any(np.abs(clipped - q) > _TOL):
             self.counts.clipped_position += 1
-        previous = self._command
-        velocity = np.zeros(ARM_JOINTS)
-        if previous is not None and received_s - previous.received_s <= self.config.watchdog_s:
-            # only consecutive commands of one live stream tell its velocity, not a gap
-            dt = received_s - previous.received_s
-            velocity = (clipped - previous.target) / dt if dt >= self.config.command_velocity_s else previous.velocity
-            if np.any(np.abs(velocity) > self._v_max + _TOL):
-                self.counts.clipped_velocity += 1
-            elif previous.estimated and np.any(np.abs(velocity - previous.velocity) > self._a_max * dt + _TOL):
-                self.counts.clipped_acceleration += 1
-            estimated = True
-        else:
-            estimated = False
-        self._command = _Command(clipped, received_s, np.clip(velocity, -self._v_max, self._v_max), estimated)
+        previous, anchor = self._command, self._anchor
+        velocity, estimated, measured = np.zeros(ARM_JOINTS), False, False
+        live = previous is not None and anchor is not None and received_s - previous.received_s <= self.config.watchdog_s
+        if live:
+            # only commands of one live stream tell its velocity, not a gap; and only over
+            # at least command_velocity_s (bunched arrivals would give spikes)
+            velocity, estimated = previous.velocity, previous.estimated
+            dt = received_s - anchor.received_s
+            if dt >= self.config.command_velocity_s:
+                velocity, measured = (clipped - anchor.target) / dt, True
+                if np.any(np.abs(velocity) > self._v_max + _TOL):
+                    self.counts.clipped_velocity += 1
+                elif previous.estimated and np.any(np.abs(velocity - previous.velocity) > self._a_max * dt + _TOL):
+                    self.counts.clipped_acceleration += 1
+                estimated = True
+        command = _Command(clipped, received_s, np.clip(velocity, -self._v_max, self._v_max), estimated)
+        if not live or measured:
+            self._anchor = command
+        self._command = command
         return True
 
     def step(self, now_s: float, q_measured: object) -> Setpoint:

@@ -220,9 +220,8 @@ def test_the_ik_tcp_is_the_tcp_the_robot_measures():
 
 
 @pytest.mark.xfail(strict=False, reason=(
-    "passed before merging main's security/realtime work (f582aaf: 120 Hz loop, stage-loop "
-    "stale-input watchdog); since then the handover starts but never ends on franky-sim; "
-    "not yet investigated"))
+    "since main's 120 Hz loop (f582aaf) both handovers time out inside this test, while the same "
+    "services started by hand on franky-sim hand over 3/3; not yet investigated"))
 def test_closed_loop_mocap_hsmm_grip_ik_franka_hands_an_object_over(cell, arms):
     """The whole pipeline with the franka driver in place of sim. What it shows: the
     services run unchanged against measured arm states, the stream moves both arms
