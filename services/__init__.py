@@ -11,7 +11,7 @@ Nothing in ``shared`` imports from here.
 import importlib
 from types import ModuleType
 
-SERVICE_NAMES = ("router", "mocap", "hsmm", "baseline", "grip", "ik", "sim", "recorder")
+SERVICE_NAMES = ("router", "mocap", "hsmm", "baseline", "grip", "ik", "sim", "recorder", "franka")
 
 
 def service_module(name: str) -> ModuleType:

@@ -29,6 +29,9 @@ class MountConfig:
         the right base uses the mirror image. (pi, 0, 0) hangs the arm from above.
     collision: "primitive" (spheres/cylinders, fast and robust distances) or
         "mesh" (the wheel's collision STL meshes).
+    model: the arms, "panda" or "fr3": same kinematics, different joint limits
+        (``shared.robot.franka_limits``); the generated URDF carries that model's limits
+        (an unknown model is refused there, with the valid ones).
     """
 
     base_height_m: float = 1.45
@@ -38,6 +41,7 @@ class MountConfig:
     left_prefix: str = "left_"
     right_prefix: str = "right_"
     collision: str = "primitive"
+    model: str = "panda"
 
     def __post_init__(self) -> None:
         if not 0.3 <= self.base_height_m <= 2.5:

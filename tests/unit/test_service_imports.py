@@ -20,8 +20,8 @@ import pytest
 from services import SERVICE_NAMES
 from tests.unit.test_import_graph import REPO, _is_type_checking, _modules, import_graph
 
-HEAVY = {"mujoco": {"sim"}, "cvxpy": {"grip"}, "matplotlib": set()}
-"""Heavy library -> the services allowed to load it."""
+HEAVY = {"mujoco": {"sim", "franka"}, "cvxpy": {"grip"}, "matplotlib": set()}
+"""Heavy library -> the services allowed to load it (franka: the holding postures come from the MuJoCo scene)."""
 
 
 def _reachable(service: str) -> set[str]:

@@ -84,7 +84,7 @@ def test_panda_limits_are_franka_s_and_agree_with_the_urdf() -> None:
     np.testing.assert_allclose(urdf.lower, LOWER)
     np.testing.assert_allclose(urdf.upper, UPPER)
     np.testing.assert_allclose(urdf.velocity, LIMITS["velocity"])
-    with pytest.raises(ConfigError, match="valid: panda"):
+    with pytest.raises(ConfigError, match="valid: fr3, panda"):
         for_model("ur5")
     with pytest.raises(ConfigError, match="jerk"):
         FrankaLimits("bad", PANDA.lower_rad, PANDA.upper_rad, PANDA.velocity_rad_s,
