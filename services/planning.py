@@ -4,6 +4,11 @@
 restarts on ``event/handover_start`` and ignores what is still in flight from the
 previous handover. The plan carries the mocap frame's
 ``origin`` so end-to-end latency can be measured downstream.
+
+Both planners may run in one cell: a ``handover_start`` whose detail names a
+``controller`` lets only that planner publish for the handover (the other keeps
+stepping, so either can take the next one, and counts ``standby`` plans); without
+the field every running planner publishes, as before.
 """
 
 from __future__ import annotations
@@ -84,6 +89,7 @@ def run_planner(service: str, planner: Planner, tree: dict[str, Any]) -> int:
     state: RobotState | None = None
     contact_x_m: float | None = None
     gate = EpisodeGate()
+    active = True
     with service_node(service, tree) as node:
         node.subscribe(ReceiverHands)
         node.subscribe(RobotState)
@@ -94,6 +100,7 @@ def run_planner(service: str, planner: Planner, tree: dict[str, Any]) -> int:
                 case Event(detail=detail):
                     planner.reset()
                     planner.limits, contact_x_m = _for_object(base_limits, detail, config)
+                    active = (detail or {}).get("controller", service) == service
                     state = None
                 case RobotState() as measured:
                     state = measured
@@ -112,6 +119,9 @@ def run_planner(service: str, planner: Planner, tree: dict[str, Any]) -> int:
                     )
                     if not (np.all(np.isfinite(output.left)) and np.all(np.isfinite(output.right))):
                         node.counters.add("no_prediction")
+                        continue
+                    if not active:
+                        node.counters.add("standby")
                         continue
                     phase = np.clip(output.phase, 0.0, 1.0)
                     publish.put(

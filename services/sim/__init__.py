@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import itertools
 import logging
 import os
 from pathlib import Path
@@ -35,6 +34,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="render offscreen (MUJOCO_GL, default egl): PATH.gif, or a folder of PNG frames",
     )
     parser.add_argument("--video-fps", type=float, default=10.0, help="frames per second of --video")
+    parser.add_argument(
+        "--await-trials", action="store_true",
+        help="start a handover only on event/trial_request (a study drives the cell; shared/trials.py)",
+    )
 
 
 def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
@@ -47,6 +50,7 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
     from shared.robot import MountConfig
     from shared.runtime import ControlConfig, Ticker, service_node
     from shared.sim import SimConfig, Simulator
+    from shared.trials import TRIAL_REQUEST, TrialRequests
 
     mount = dataclasses.replace(section(tree, "robot", MountConfig), collision="mesh")
     period_s = section(tree, "control", ControlConfig).period_s
@@ -54,7 +58,7 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
     episode = section(tree, "episode", EpisodeConfig)
     if args.objects:
         episode = dataclasses.replace(episode, objects=tuple(args.objects.split(",")))
-    objects = itertools.cycle(episode.objects)
+    trials = TrialRequests(episode.objects, await_requests=args.await_trials)
     video = None
     if args.video is not None:
         from shared.sim.render import FrameRecorder
@@ -68,14 +72,18 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
         publish_state = node.publisher(RobotState)
         announce_start = node.publisher(Event, "handover_start")
         announce_end = node.publisher(Event, "handover_end")
+        node.subscribe(Event, TRIAL_REQUEST)
 
-        def start(index: int) -> EpisodeMonitor:
-            name = next(objects)
+        def start(index: int) -> EpisodeMonitor | None:
+            if (trial := trials.next_trial()) is None:
+                return None  # holding until a study requests the next trial
+            name = trial.object_name
             state = simulator.reset(name)
             depth_m, width_m, height_m = simulator.obj.size_m
             gate.start(announce_start.put(Event(kind="handover_start", detail={
                 "index": index, "object": name, "grip_width_m": simulator.obj.grip_width_m,
                 "shape": simulator.obj.shape.value, "depth_m": depth_m, "width_m": width_m, "height_m": height_m,
+                **trial.detail,
             })))
             LOG.info("handover %d: %s", index, name)
             return EpisodeMonitor(episode, index=index, object_name=name, start=state)
@@ -93,13 +101,18 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
                         # A person who has taken the object keeps it, whatever phase the
                         # source reports: only the robot's release can drop it.
                         simulator.set_receiver_hands(left, right, grasping=True)
+                    case Event(kind=kind, detail=detail) if kind == TRIAL_REQUEST:
+                        if (problem := trials.request(detail)) is not None:
+                            node.report_invalid("trial_request", problem)
             state = simulator.step(period_s)
             publish_state.put(state_message(state))
             if video is not None and tick % ticks_per_frame == 0:
                 video.capture()
             tick += 1
-            report = monitor.update(state)
-            if report is not None:
+            report = None if monitor is None else monitor.update(state)
+            if monitor is None:
+                monitor = start(index)
+            elif report is not None:
                 announce_end.put(Event(kind="handover_end", detail=report.detail()))
                 LOG.info("handover %d %s after %.1f s", report.index, report.outcome, report.duration_s)
                 index += 1

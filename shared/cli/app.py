@@ -19,7 +19,7 @@ EXIT_ERROR = 2
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from shared.cli import bus_tools, demo, learning_tools, recording_tools, run
+    from shared.cli import bus_tools, demo, learning_tools, recording_tools, run, study
 
     parser = argparse.ArgumentParser(
         prog="handover",
@@ -31,6 +31,7 @@ def build_parser() -> argparse.ArgumentParser:
     recording_tools.add_commands(subparsers)
     learning_tools.add_commands(subparsers)
     demo.add_command(subparsers)
+    study.add_commands(subparsers)
     return parser
 
 

@@ -1,0 +1,127 @@
+"""Drive a running cell through a participant's planned trials, recording each one.
+
+The runner is one more participant on the bus (service name ``study``): for each
+trial it starts an MCAP recording of the whole cell, publishes
+``event/trial_request`` (shared/trials.py) until the cell announces the trial's
+``handover_start``, then waits for the matching ``handover_end``. It counts the
+``plan/hands`` of each controller while the trial runs, which shows whether the
+planned controller, and only it, steered the robot.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections import Counter
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from shared.bus import Node
+from shared.contract import Event, HandsPlan
+from shared.episode import EpisodeGate
+from shared.recording import LoggedSample, McapLog
+from shared.study.plan import Trial
+from shared.study.trial_log import TrialRecord, write_trial_log
+from shared.trials import TRIAL_REQUEST
+
+LOG = logging.getLogger("handover.study")
+SERVICE = "study"
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """``start_timeout_s``: how long a request may go unanswered; ``end_timeout_s``: how
+    long after its start a trial may take (keep it above ``episode.timeout_s``);
+    ``resend_s``: the request is repeated this often until the start is seen."""
+
+    start_timeout_s: float = 30.0
+    end_timeout_s: float = 60.0
+    resend_s: float = 1.0
+
+
+def trial_id(trial: Trial) -> str:
+    return f"{trial.participant}-{trial.trial}"
+
+
+class StudyRunner:
+    """Runs trials over an open ``study`` node; one recording per trial in ``out``."""
+
+    def __init__(self, node: Node, out: Path, config: RunConfig = RunConfig()) -> None:
+        self.node, self.out, self.config = node, Path(out), config
+        node.subscribe(Event, "handover_start")
+        node.subscribe(Event, "handover_end")
+        node.subscribe(HandsPlan)
+        self._request = node.publisher(Event, TRIAL_REQUEST)
+        self._gate = EpisodeGate()
+
+    def run(self, trials: Sequence[Trial], on_trial: Callable[[TrialRecord], None] = lambda r: None,
+            ) -> list[TrialRecord]:
+        """Every trial in order; the participant's log is rewritten after each one."""
+        records: list[TrialRecord] = []
+        for trial in trials:
+            record = self.run_trial(trial)
+            records.append(record)
+            write_trial_log(records, self.out / trial.participant)
+            on_trial(record)
+        return records
+
+    def run_trial(self, trial: Trial) -> TrialRecord:
+        ident = trial_id(trial)
+        path = self.out / trial.participant / f"trial_{trial.trial:02d}.mcap"
+        log = McapLog(path)
+        recorder = self.node.session.declare_subscriber(
+            f"handover/{self.node.config.cell}/**",
+            lambda sample: log.write(LoggedSample(str(sample.key_expr), time.time_ns(), sample.payload.to_bytes())),
+        )
+        try:
+            started, ended, plans, requested_s = self._drive(trial, ident)
+        finally:
+            recorder.undeclare()
+            log.close()
+        detail = (ended.detail or {}) if ended is not None else {}
+        outcome = str(detail.get("outcome", "no_end" if started is not None else "no_start"))
+        LOG.info("trial %s (%s, %s): %s", ident, trial.condition, trial.object, outcome)
+        return TrialRecord(
+            participant=trial.participant, trial=trial.trial, block=trial.block, condition=trial.condition,
+            object=trial.object, trial_id=ident,
+            handover_index=None if started is None else int(started.detail["index"]),
+            outcome=outcome,
+            duration_s=detail.get("duration_s"),
+            requested_at_s=requested_s,
+            started_at_s=None if started is None else started.stamp,
+            ended_at_s=None if ended is None else ended.stamp,
+            start_wait_s=None if started is None else round(started.stamp - requested_s, 4),
+            plans_hsmm=plans["hsmm"], plans_baseline=plans["baseline"],
+            recording=str(path), recorded_messages=log.count,
+        )
+
+    def _drive(self, trial: Trial, ident: str) -> tuple[Event | None, Event | None, Counter, float]:
+        request = Event(kind=TRIAL_REQUEST, detail={"trial": ident, "object": trial.object,
+                                                    "controller": trial.condition})
+        requested_s = self._request.put(request).stamp
+        started: Event | None = None
+        plans: Counter = Counter()
+        resend_at = time.monotonic() + self.config.resend_s
+        deadline = time.monotonic() + self.config.start_timeout_s
+        while not self.node.stop.is_set():
+            now = time.monotonic()
+            if now > deadline:
+                return started, None, plans, requested_s
+            if started is None and now > resend_at:
+                self._request.put(request)
+                resend_at = now + self.config.resend_s
+            received = self.node.receive(min(0.2, max(deadline - now, 0.0)))
+            if received is None:
+                continue
+            for message in self._gate.screen([received.message], self.node.counters):
+                match message:
+                    case Event(kind="handover_start", detail=detail) if (detail or {}).get("trial") == ident:
+                        started = message
+                        deadline = time.monotonic() + self.config.end_timeout_s
+                    case Event(kind="handover_end", detail=detail) if (
+                            started is not None and (detail or {}).get("index") == started.detail["index"]):
+                        return started, message, plans, requested_s
+                    case HandsPlan(controller=controller) if started is not None:
+                        plans[controller or "unnamed"] += 1
+        return started, None, plans, requested_s

@@ -1,0 +1,74 @@
+"""The trial log ``study run`` writes: one row per trial, as CSV and as JSON.
+
+Both files are rewritten after every trial, so an interrupted session keeps every
+trial that ended. ``outcome`` is the cell's (``succeeded``, ``dropped``,
+``timed_out``) or the runner's own when the cell never said: ``no_start`` (no
+``handover_start`` for the trial within the timeout) or ``no_end``.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+
+from shared.study.plan import StudyError
+
+
+@dataclass(frozen=True)
+class TrialRecord:
+    """What happened in one planned trial; times are wall clock [s since epoch]."""
+
+    participant: str
+    trial: int
+    block: int
+    condition: str
+    object: str
+    trial_id: str
+    handover_index: int | None
+    outcome: str
+    duration_s: float | None  # the cell's own measure, start to end of the handover
+    requested_at_s: float
+    started_at_s: float | None
+    ended_at_s: float | None
+    start_wait_s: float | None  # request to handover_start
+    plans_hsmm: int  # plan/hands messages per controller while the trial ran
+    plans_baseline: int
+    recording: str
+    recorded_messages: int
+
+
+TRIAL_COLUMNS = tuple(f.name for f in fields(TrialRecord))
+
+
+def write_trial_log(records: Sequence[TrialRecord], folder: Path) -> tuple[Path, Path]:
+    """``trials.csv`` and ``trials.json`` in ``folder``; returns both paths."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    csv_path, json_path = folder / "trials.csv", folder / "trials.json"
+    with csv_path.open("w", newline="", encoding="utf-8") as stream:
+        writer = csv.DictWriter(stream, fieldnames=TRIAL_COLUMNS)
+        writer.writeheader()
+        for record in records:
+            writer.writerow({k: "" if v is None else v for k, v in asdict(record).items()})
+    json_path.write_text(json.dumps([asdict(r) for r in records], indent=2) + "\n", encoding="utf-8")
+    return csv_path, json_path
+
+
+def read_trial_logs(paths: Sequence[Path]) -> list[dict]:
+    """Rows of one or more ``trials.csv`` files; StudyError names a file that is not one."""
+    rows: list[dict] = []
+    for path in paths:
+        try:
+            with Path(path).open(newline="", encoding="utf-8") as stream:
+                reader = csv.DictReader(stream)
+                missing = [c for c in ("participant", "condition", "outcome", "duration_s")
+                           if c not in (reader.fieldnames or ())]
+                if missing:
+                    raise StudyError(f"trial log {path} lacks column(s) {', '.join(missing)}")
+                rows.extend(reader)
+        except OSError as error:
+            raise StudyError(f"cannot read trial log {path}: {error.strerror}") from None
+    return rows
