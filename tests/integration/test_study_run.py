@@ -1,0 +1,82 @@
+"""``handover study run`` against the simulated cell: real processes over Zenoh on loopback.
+
+Both planners run in one cell; each trial's ``handover_start`` names the controller
+the plan chose, and only that one may steer (services/planning.py).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import pytest
+
+from shared.contract import Event, HandsPlan, decode_for_key
+from shared.recording.mcap_log import read_samples
+from shared.study.plan import make_plan, write_plan
+
+pytestmark = [pytest.mark.integration, pytest.mark.slow]
+OBJECT = "book"
+
+
+def _wait_for(cell, names: list[str]) -> None:
+    from shared.bus import BusConfig, open_client_session
+    from shared.demo.cell import wait_for_services
+
+    session = open_client_session(BusConfig(connect=(cell.endpoint,), cell=cell.cell))
+    try:
+        wait_for_services(session, cell.cell, names, timeout_s=120.0)
+    finally:
+        session.close()
+
+
+def test_two_participants_run_recorded_with_the_planned_controllers(cell, tmp_path):
+    plan = make_plan(2, objects=(OBJECT,), seed=0)
+    plan_path = write_plan(plan, tmp_path / "plan.csv")
+    for name in ("mocap", "hsmm", "baseline", "grip", "ik"):
+        cell.service(name, *(["--receiver-height", "1.75"] if name == "mocap" else []))
+    _wait_for(cell, ["mocap", "hsmm", "baseline", "grip", "ik"])
+    cell.service("sim", "--await-trials", "--objects", OBJECT)
+    _wait_for(cell, ["sim"])
+    out = tmp_path / "run"
+    result = cell.cli("study", "run", "--plan", str(plan_path), "--out", str(out), "--json", timeout_s=300)
+    assert result.returncode == 0, result.stderr[-3000:]
+    summary = json.loads(result.stdout)
+    assert summary["trials"] == summary["planned"] == 4
+
+    orders = set()
+    for participant in plan.participants:
+        with (out / participant / "trials.csv").open() as stream:
+            rows = list(csv.DictReader(stream))
+        logged = json.loads((out / participant / "trials.json").read_text())
+        assert [(r["trial_id"], r["outcome"]) for r in logged] == [(r["trial_id"], r["outcome"]) for r in rows]
+        planned = plan.of(participant)
+        assert [(r["trial"], r["condition"], r["object"]) for r in rows] == [
+            (str(t.trial), t.condition, t.object) for t in planned]
+        orders.add(tuple(r["condition"] for r in rows))
+        for row in rows:
+            assert row["outcome"] == "succeeded", row
+            assert float(row["duration_s"]) > 0 and float(row["start_wait_s"]) >= 0
+            other = "baseline" if row["condition"] == "hsmm" else "hsmm"
+            assert int(row[f"plans_{row['condition']}"]) > 10, row
+            assert int(row[f"plans_{other}"]) == 0, row
+            _check_recording(row)
+    assert orders == {("hsmm", "baseline"), ("baseline", "hsmm")}  # the switch went both ways
+
+
+def _check_recording(row: dict) -> None:
+    """The trial's MCAP holds its start and end, and plans of its controller alone."""
+    start = end = None
+    controllers = set()
+    for sample in read_samples(row["recording"]):
+        message = decode_for_key(sample.key, sample.data)
+        if isinstance(message, Event) and message.kind == "handover_start" and message.detail["trial"] == row["trial_id"]:
+            start = message
+            assert message.detail["controller"] == row["condition"] and message.detail["object"] == OBJECT
+        elif isinstance(message, Event) and message.kind == "handover_end" and start is not None:
+            end = message
+        elif isinstance(message, HandsPlan) and start is not None and end is None and message.origin >= start.stamp:
+            controllers.add(message.controller)
+    assert start is not None and end is not None, row["recording"]
+    assert end.detail["outcome"] == row["outcome"]
+    assert controllers == {row["condition"]}
