@@ -86,11 +86,14 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
                 if frame is None or frame.stale:
                     node.counters.add("stale_frames" if frame is not None else "no_frame")
                 else:
+                    stance = source.stance()
                     publish.put(ReceiverHands(
                         left=frame.left.tolist(),
                         right=frame.right.tolist(),
                         object=None if frame.object is None else frame.object.tolist(),
                         phase=None if frame.phase is None else str(frame.phase),
+                        height_m=None if stance is None else stance.height_m,
+                        stand=None if stance is None else [stance.standing_x_m, stance.lateral_y_m],
                     ))
                 if isinstance(source, NatNetClient):
                     for name, value in dataclasses.asdict(source.counters).items():

@@ -31,9 +31,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--video", type=Path, default=None, metavar="PATH",
-        help="render offscreen (MUJOCO_GL, default egl): PATH.gif, or a folder of PNG frames",
+        help="render offscreen (MUJOCO_GL, default egl), 640x480 from the overview camera, with the "
+             "receiver drawn as a person: PATH.mp4, PATH.gif or a folder of PNG frames",
     )
-    parser.add_argument("--video-fps", type=float, default=10.0, help="frames per second of --video")
+    parser.add_argument("--video-fps", type=float, default=20.0, help="frames per second of --video")
     parser.add_argument(
         "--await-trials", action="store_true",
         help="start a handover only on event/trial_request (a study drives the cell; shared/trials.py)",
@@ -59,11 +60,13 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
     if args.objects:
         episode = dataclasses.replace(episode, objects=tuple(args.objects.split(",")))
     trials = TrialRequests(episode.objects, await_requests=args.await_trials)
-    video = None
+    video = figure = None
     if args.video is not None:
-        from shared.sim.render import FrameRecorder
+        from services.sim.figure import FigureTracker
+        from shared.sim.video import BackgroundVideo
 
-        video = FrameRecorder(simulator, args.video, width=480, height=360, fps=args.video_fps)
+        video = BackgroundVideo(simulator, args.video, fps=args.video_fps)
+        figure = FigureTracker()
     ticks_per_frame = max(1, round(1.0 / (args.video_fps * period_s)))
     tick = 0
     with service_node("sim", tree) as node:
@@ -97,7 +100,9 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
                 match message:
                     case RobotCommand(q=q, gripper=gripper):
                         simulator.apply_command(q, gripper)
-                    case ReceiverHands(left=left, right=right):
+                    case ReceiverHands(left=left, right=right) as frame:
+                        if figure is not None:
+                            figure.update(frame)
                         # A person who has taken the object keeps it, whatever phase the
                         # source reports: only the robot's release can drop it.
                         simulator.set_receiver_hands(left, right, grasping=True)
@@ -107,7 +112,7 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
             state = simulator.step(period_s)
             publish_state.put(state_message(state))
             if video is not None and tick % ticks_per_frame == 0:
-                video.capture()
+                video.capture(figure.segments())
             tick += 1
             report = None if monitor is None else monitor.update(state)
             if monitor is None:

@@ -30,7 +30,7 @@ def add_command(subparsers: argparse._SubParsersAction) -> None:
     demo.add_argument("--seed", type=int, default=0, help="seed of the varied receivers")
     demo.add_argument("--objects", default=None, help="comma-separated objects (default: episode.objects)")
     demo.add_argument("--record", type=Path, default=None, metavar="FILE", help="also write an MCAP recording")
-    demo.add_argument("--video", action="store_true", help="also render <run folder>/handover.gif (offscreen)")
+    demo.add_argument("--video", action="store_true", help="also render <run folder>/handover.mp4 (offscreen, 640x480, 20 fps)")
     demo.add_argument("--out", type=Path, default=None, help="run folder (default: runs/demo-<time>)")
     demo.add_argument("--config", type=Path, default=None, help="configuration file for every service")
     demo.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
@@ -81,7 +81,7 @@ def demo_command(args: argparse.Namespace) -> int:
         cell.wait_until_alive(session, ["mocap", args.controller, "grip", "ik"] + (["recorder"] if args.record else []))
         sim_args = ["--objects", args.objects] if args.objects else []
         if args.video:
-            sim_args += ["--video", str(out / "handover.gif")]
+            sim_args += ["--video", str(out / "handover.mp4")]
         cell.start("sim", *sim_args)
         deadline = time.monotonic() + STARTUP_S + args.handovers * (timeout_s + 10.0)
         while (done := monitor.count("handover_end")) < args.handovers:
@@ -105,7 +105,7 @@ def demo_command(args: argparse.Namespace) -> int:
     report = write_report(monitor.trace, out / "report.png",
                           title=f"{args.handovers} handovers, {args.controller} controller")
     summary.update(report=str(report) if report else None, run_folder=str(out), exit_codes=exit_codes,
-                   video=str(out / "handover.gif") if args.video else None)
+                   video=str(out / "handover.mp4") if args.video else None)
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
     if args.json:
         print(json_line(summary))

@@ -98,6 +98,13 @@ class ReceiverHands(Message):
     phase: str | None = spec(
         Optional(Text()), doc="receiver's own phase label, when the source knows it", default=None
     )
+    height_m: float | None = spec(
+        Optional(Real(0.5, 2.5)), doc="receiver's stature, when the source knows it [m]", default=None
+    )
+    stand: tuple[float, ...] | None = spec(
+        Optional(Vector(2, Real(-100.0, 100.0))),
+        doc="floor point (x, y) under the receiver's shoulder line, when the source knows it [m]", default=None,
+    )
 
 
 @dataclass(frozen=True, kw_only=True)

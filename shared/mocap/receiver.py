@@ -31,6 +31,7 @@ from numpy.typing import NDArray
 
 from shared.errors import ContractError
 from shared.mocap.min_jerk import MinJerkTracker
+from shared.mocap.figure import Stance
 from shared.mocap.receiver_body import ReceiverBody
 from shared.mocap.receiver_params import ReceiverParams
 from shared.mocap.source import MocapFrame, MocapSource, ObjectObservation, Phase
@@ -82,6 +83,10 @@ class ReactiveReceiver(MocapSource):
         self._reachable = True
         self._holding = False
         self._lean_rad = 0.0
+
+    def stance(self) -> Stance:
+        """This person's stature and where they stand (for drawing them)."""
+        return Stance(self.params.height_m, self.params.standing_distance_m, self.params.lateral_offset_m)
 
     @property
     def status(self) -> ReceiverStatus:

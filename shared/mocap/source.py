@@ -12,11 +12,15 @@ import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from types import TracebackType
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from shared.errors import ContractError
+
+if TYPE_CHECKING:
+    from shared.mocap.figure import Stance
 
 
 class Phase(enum.StrEnum):
@@ -113,6 +117,10 @@ class MocapSource(ABC):
         self, now_s: float, *, scene: ObjectObservation | None = None
     ) -> MocapFrame | None:
         """Return the receiver frame at ``now_s`` [s], or None if there is none."""
+
+    def stance(self) -> Stance | None:
+        """Who is tracked (stature, where they stand), when the source knows; for drawing."""
+        return None
 
     def close(self) -> None:
         """Release resources (sockets); the default source holds none."""

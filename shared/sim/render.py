@@ -9,6 +9,7 @@ simulation itself is unaffected.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 from types import TracebackType
 
@@ -17,6 +18,7 @@ import numpy as np
 from PIL import Image
 
 from shared.errors import HandoverError
+from shared.mocap.figure import Segment
 from shared.sim.scene import CAMERAS
 from shared.sim.simulator import Simulator
 
@@ -25,7 +27,7 @@ class RenderError(HandoverError):
     """No usable OpenGL backend, or a bad camera / output request."""
 
 
-def _renderer(model: mujoco.MjModel, width: int, height: int) -> mujoco.Renderer:
+def make_renderer(model: mujoco.MjModel, width: int, height: int) -> mujoco.Renderer:
     try:
         return mujoco.Renderer(model, height=height, width=width)
     except Exception as exc:  # backends fail with ImportError, RuntimeError or GL errors
@@ -35,24 +37,55 @@ def _renderer(model: mujoco.MjModel, width: int, height: int) -> mujoco.Renderer
         ) from exc
 
 
-def _check_request(camera: str, width: int, height: int) -> None:
+def check_request(camera: str, width: int, height: int) -> None:
     if camera not in CAMERAS:
         raise RenderError(f"unknown camera {camera!r}; valid: {', '.join(CAMERAS)}")
     if not (16 <= width <= 1920 and 16 <= height <= 1080):
         raise RenderError(f"image size {width}x{height} outside 16x16 .. 1920x1080")
 
 
-def _frame(renderer: mujoco.Renderer, sim: Simulator, camera: str) -> np.ndarray:
+SKIN_RGBA = (0.93, 0.74, 0.60, 1.0)
+SHIRT_RGBA = (0.22, 0.42, 0.68, 1.0)
+TROUSERS_RGBA = (0.22, 0.22, 0.27, 1.0)
+
+
+def segment_rgba(name: str) -> tuple[float, float, float, float]:
+    """The receiver figure's colours: skin where a person shows it, a shirt, trousers."""
+    if name in ("head", "neck") or name.endswith("forearm"):
+        return SKIN_RGBA
+    return TROUSERS_RGBA if name.endswith("leg") else SHIRT_RGBA
+
+
+def draw_figure(scene: mujoco.MjvScene, segments: Sequence[Segment]) -> None:
+    """Add the receiver figure to an updated scene as decoration: drawn, never simulated."""
+    for segment in segments:
+        if scene.ngeom >= scene.maxgeom:
+            return
+        geom = scene.geoms[scene.ngeom]
+        rgba = np.array(segment_rgba(segment.name), dtype=np.float32)
+        if np.allclose(segment.start, segment.end):
+            mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_SPHERE, np.array([segment.radius_m, 0, 0]),
+                                segment.start, np.eye(3).flatten(), rgba)
+        else:
+            mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_CAPSULE, np.zeros(3), np.zeros(3),
+                                np.eye(3).flatten(), rgba)
+            mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_CAPSULE, segment.radius_m, segment.start, segment.end)
+        scene.ngeom += 1
+
+
+def _frame(renderer: mujoco.Renderer, sim: Simulator, camera: str, figure: Sequence[Segment] = ()) -> np.ndarray:
     renderer.update_scene(sim.data, camera=camera)
+    draw_figure(renderer.scene, figure)
     return renderer.render()
 
 
-def render_snapshot(sim: Simulator, path: Path, *, width: int = 640, height: int = 480, camera: str = "front") -> Path:
-    """Write the current state of ``sim`` as a PNG seen from ``camera``; returns the path."""
-    _check_request(camera, width, height)
-    renderer = _renderer(sim.model, width, height)
+def render_snapshot(sim: Simulator, path: Path, *, width: int = 640, height: int = 480, camera: str = "front",
+                    figure: Sequence[Segment] = ()) -> Path:
+    """Write the current state of ``sim`` (and the receiver ``figure``) as a PNG seen from ``camera``."""
+    check_request(camera, width, height)
+    renderer = make_renderer(sim.model, width, height)
     try:
-        pixels = _frame(renderer, sim, camera)
+        pixels = _frame(renderer, sim, camera, figure)
     finally:
         renderer.close()
     path = Path(path)
@@ -78,7 +111,7 @@ class FrameRecorder:
         camera: str = "front",
         fps: float = 25.0,
     ) -> None:
-        _check_request(camera, width, height)
+        check_request(camera, width, height)
         if not 1.0 <= fps <= 60.0:
             raise RenderError(f"fps={fps} outside [1, 60]")
         self._sim, self._camera, self._fps = sim, camera, fps
@@ -86,18 +119,18 @@ class FrameRecorder:
         self._out = Path(out_path)
         self._as_gif = self._out.suffix.lower() == ".gif"
         (self._out.parent if self._as_gif else self._out).mkdir(parents=True, exist_ok=True)
-        self._renderer = _renderer(sim.model, width, height)
+        self._renderer = make_renderer(sim.model, width, height)
         self._renderer_model = sim.model
         self._gif_frames: list[Image.Image] = []
         self.frames = 0
 
-    def capture(self) -> None:
-        """Render the simulation as it is now and append the frame."""
+    def capture(self, figure: Sequence[Segment] = ()) -> None:
+        """Render the simulation as it is now (with the receiver ``figure``) and append the frame."""
         if self._sim.model is not self._renderer_model:  # reset() switched objects
             self._renderer.close()
-            self._renderer = _renderer(self._sim.model, *self._size)
+            self._renderer = make_renderer(self._sim.model, *self._size)
             self._renderer_model = self._sim.model
-        image = Image.fromarray(_frame(self._renderer, self._sim, self._camera))
+        image = Image.fromarray(_frame(self._renderer, self._sim, self._camera, figure))
         if self._as_gif:
             self._gif_frames.append(image)
         else:

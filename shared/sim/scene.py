@@ -29,7 +29,9 @@ from shared.objects import HandoverObject, Shape
 SIDES = ("left", "right")
 OBJECT_BODY = "object"
 FLOOR_GEOM = "floor"
-CAMERAS = ("front", "side", "top")
+CAMERAS = ("front", "side", "top", "overview")
+# The overview camera stands off to the side and front so it sees both arms and the whole person.
+OVERVIEW_CAMERA_M = {"pos": (1.3, -2.6, 1.45), "target": (0.45, 0.0, 0.9)}
 # Where the receiver's hands wait before the first mocap frame: out of reach of
 # everything, so an absent receiver cannot touch the object.
 RECEIVER_PARK_M = {"left": (2.0, -0.3, 1.0), "right": (2.0, 0.3, 1.0)}
@@ -155,6 +157,15 @@ def _add_environment(spec: mujoco.MjSpec) -> None:
     world.add_camera(name="front", pos=[2.2, 0.0, 1.35], xyaxes=[0, 1, 0, -0.2, 0, 1])
     world.add_camera(name="side", pos=[0.55, -2.0, 1.2], xyaxes=[1, 0, 0, 0, 0.1, 1])
     world.add_camera(name="top", pos=[0.55, 0.0, 3.2], xyaxes=[0, 1, 0, -1, 0, 0])
+    world.add_camera(name="overview", pos=list(OVERVIEW_CAMERA_M["pos"]), xyaxes=_look_at(**OVERVIEW_CAMERA_M))
+
+
+def _look_at(pos: tuple[float, ...], target: tuple[float, ...]) -> list[float]:
+    """MuJoCo ``xyaxes`` (image right, image up) of a level camera at ``pos`` facing ``target``."""
+    forward = np.subtract(target, pos) / np.linalg.norm(np.subtract(target, pos))
+    right = np.cross(forward, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
+    return [*right, *np.cross(right, forward)]
 
 
 def _add_object(spec: mujoco.MjSpec, obj: HandoverObject, config: SimConfig) -> None:

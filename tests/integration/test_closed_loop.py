@@ -103,9 +103,12 @@ def test_demo_renders_a_video_on_request(tmp_path):
         pytest.skip(f"no offscreen OpenGL (MUJOCO_GL=egl): {problem}")
     result = run_cli("demo", "--handovers", "1", "--video", "--out", str(tmp_path), "--json", timeout_s=300)
     assert result.returncode == 0, result.stderr[-3000:]
-    video = tmp_path / "handover.gif"
+    video = tmp_path / "handover.mp4"
     assert json.loads(result.stdout)["video"] == str(video)
-    from PIL import Image
+    import av
 
-    with Image.open(video) as gif:
-        assert gif.n_frames >= 5 and gif.size == (480, 360)
+    with av.open(str(video)) as container:
+        stream = container.streams.video[0]
+        frames = sum(1 for _ in container.decode(stream))
+        assert (stream.width, stream.height) == (640, 480) and float(stream.average_rate) >= 20
+        assert frames >= 20  # at least a second of the handover at 20 fps
