@@ -5,4 +5,4 @@ for its own flags and ``run(tree, args) -> int``; heavy imports happen inside
 ``run`` so ``handover --help`` stays fast.
 """
 
-SERVICE_NAMES = ("router", "mocap", "hsmm", "baseline", "grip", "ik", "sim", "recorder")
+SERVICE_NAMES = ("router", "mocap", "hsmm", "baseline", "grip", "ik", "sim", "recorder", "viewer")

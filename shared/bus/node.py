@@ -144,9 +144,9 @@ class Node:
 
     def subscribe(self, message_type: type[Message], suffix: str = "*") -> None:
         """Deliver validated messages of ``message_type`` into the inbox."""
-        keyexpr = self.key(message_type, suffix) if message_type.TOPIC.endswith("/*") else (
-            self.key(message_type)
-        )
+        keyexpr = self.key(message_type, suffix) if message_type.TOPIC.endswith("/*") and suffix != "*" else (
+            self.key(message_type, "x")[:-1] + "*" if message_type.TOPIC.endswith("/*") else self.key(message_type)
+        )  # suffix "*": every suffix (the name check refuses a wildcard)
         self._declared.append(
             self.session.declare_subscriber(
                 keyexpr, lambda sample: self._on_sample(message_type, sample)

@@ -1,0 +1,3 @@
+from shared.cli.run import service_main
+
+raise SystemExit(service_main("viewer"))

@@ -1,0 +1,118 @@
+"""``handover run viewer`` in a real browser: headless Chromium opens the page against a
+running cell, and the screenshots show the arms where robot/state says they are, moving
+when the robot moves.
+
+Skips, saying why, only where no Chromium is installed (.ci/run installs Debian's).
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from shared.contract import RobotCommand, RobotState, decode, encode
+from shared.sim.scene import OVERVIEW_CAMERA_M
+from shared.viewer.scene import ARM_RGB, CAMERA_FOV_RAD, VIEW_TARGET_M
+from tests.browser import HeadlessChromium, find_browser
+from tests.conftest import free_port, wait_for_port
+
+pytestmark = [pytest.mark.integration, pytest.mark.slow]
+WIDTH, HEIGHT = 1024, 768
+PAGE_SETTLE_S = 12.0  # software WebGL: page load, meshes, first frames
+
+
+def project(point: np.ndarray) -> tuple[float, float]:
+    """Pixel of a world point through the viewer's initial camera (three.js pinhole)."""
+    position, target = np.array(OVERVIEW_CAMERA_M["pos"]), np.array(VIEW_TARGET_M)
+    forward = (target - position) / np.linalg.norm(target - position)
+    right = np.cross(forward, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    d = point - position
+    half_height = np.tan(CAMERA_FOV_RAD / 2) * (d @ forward)
+    x_ndc, y_ndc = (d @ right) / (half_height * WIDTH / HEIGHT), (d @ up) / half_height
+    return (x_ndc + 1) / 2 * WIDTH, (1 - y_ndc) / 2 * HEIGHT
+
+
+def arm_mask(path) -> np.ndarray:
+    """Pixels of the arms' teal: lit and shaded it keeps green and blue well above red."""
+    pixels = np.asarray(Image.open(path).convert("RGB"), dtype=int)
+    red, green, blue = pixels[..., 0], pixels[..., 1], pixels[..., 2]
+    assert ARM_RGB[1] - ARM_RGB[0] > 0.3 and ARM_RGB[2] - ARM_RGB[0] > 0.3  # the hue looked for
+    return (green > red + 50) & (blue > red + 35) & (green > 60)
+
+
+def arm_pixels_near(mask: np.ndarray, point: np.ndarray, radius_px: int = 45) -> int:
+    u, v = (int(round(c)) for c in project(point))
+    return int(mask[max(v - radius_px, 0):v + radius_px, max(u - radius_px, 0):u + radius_px].sum())
+
+
+class LatestState:
+    """The newest robot/state of the cell, from a subscriber in the test process."""
+
+    def __init__(self, session, cell: str) -> None:
+        self.state: RobotState | None = None
+        self._lock = threading.Lock()
+        self._sub = session.declare_subscriber(f"handover/{cell}/robot/state", self._on)
+
+    def _on(self, sample) -> None:
+        with self._lock:
+            self.state = decode(RobotState, sample.payload.to_bytes())
+
+    def wait(self) -> RobotState:
+        deadline = time.monotonic() + 60
+        while self.state is None:
+            assert time.monotonic() < deadline, "no robot/state"
+            time.sleep(0.1)
+        with self._lock:
+            return self.state
+
+
+@pytest.mark.skipif(find_browser() is None, reason="no Chromium installed (Debian package `chromium`)")
+def test_viewer_page_shows_the_arms_where_they_are_and_follows_them(cell, tmp_path):
+    from shared.bus import BusConfig, open_client_session
+
+    port = free_port()
+    cell.service("sim", "--objects", "book")
+    viewer = cell.service("viewer", "--port", str(port))
+    wait_for_port(port, timeout_s=120)
+    assert viewer.poll() is None
+    session = open_client_session(BusConfig(connect=(cell.endpoint,), cell=cell.cell))
+    try:
+        latest = LatestState(session, cell.cell)
+        with HeadlessChromium(tmp_path / "profile", width=WIDTH, height=HEIGHT) as browser:
+            browser.call("Emulation.setDeviceMetricsOverride", width=WIDTH, height=HEIGHT,
+                         deviceScaleFactor=1, mobile=False)
+            browser.open(f"http://127.0.0.1:{port}")
+            time.sleep(PAGE_SETTLE_S)
+            before = latest.wait()
+            first = arm_mask(browser.screenshot(tmp_path / "before.png"))
+
+            # bend both elbows (j4) and turn both wrists (j6): the arms visibly move
+            q = np.array(before.q)
+            q[[3, 10]] += 0.6
+            q[[5, 12]] -= 0.5
+            command = session.declare_publisher(f"handover/{cell.cell}/robot/command")
+            for _ in range(10):
+                stamp = time.time()
+                command.put(encode(RobotCommand(q=tuple(q), gripper=before.gripper, stamp=stamp, origin=stamp)))
+                time.sleep(0.3)
+            time.sleep(3.0)
+            after = latest.wait()
+            second = arm_mask(browser.screenshot(tmp_path / "after.png"))
+    finally:
+        session.close()
+
+    assert first.sum() > 5000 and second.sum() > 5000, (first.sum(), second.sum())
+    for state, mask in ((before, first), (after, second)):
+        for hand in (state.hands.left, state.hands.right):
+            assert arm_pixels_near(mask, np.array(hand)) > 300, (hand, project(np.array(hand)))
+    moved_m = max(np.linalg.norm(np.subtract(after.hands.left, before.hands.left)),
+                  np.linalg.norm(np.subtract(after.hands.right, before.hands.right)))
+    assert moved_m > 0.05, moved_m  # the robot did move
+    changed = np.logical_xor(first, second).sum() / max(first.sum(), 1)
+    assert changed > 0.1, changed  # and the picture followed
