@@ -1,13 +1,14 @@
 # The whole handover cell from one locally built image (no container registry):
 #   make image          # once: base image, wheelhouse, `docker compose build`
 #   docker compose up   # or docker-compose up
-# router + sim + mocap + hsmm + grip + ik + recorder; handovers repeat until stopped.
+# router + sim + mocap + hsmm + grip + ik + recorder + viewer; handovers repeat until stopped.
 # External tools connect with `--connect tcp/127.0.0.1:7447`. See docs/docker.md.
 #
 # Environment (shell or a .env file next to this one):
 #   HANDOVER_CELL  cell name (default cell0): keys are handover/<cell>/...
 #   HANDOVER_PORT  host port of the router, on 127.0.0.1 only (default 7447)
 #   HANDOVER_RUNS  host folder the recorder writes <cell>.mcap into (default ./runs)
+#   HANDOVER_VIEWER_PORT host port of the live 3-D view, on 127.0.0.1 only (default 8080)
 #   HANDOVER_IMAGE image name (default handover:latest)
 
 x-service: &service
@@ -69,6 +70,14 @@ services:
     user: root
     volumes:
       - "${HANDOVER_RUNS:-./runs}:/app/runs"
+
+  viewer:
+    <<: *service
+    # The live 3-D view: http://127.0.0.1:${HANDOVER_VIEWER_PORT:-8080} on the host (docs/viewer.md).
+    command: ["run", "viewer", "--connect", "tcp/router:7447", "--cell", "${HANDOVER_CELL:-cell0}",
+              "--host", "0.0.0.0", "--port", "8080"]
+    ports:
+      - "127.0.0.1:${HANDOVER_VIEWER_PORT:-8080}:8080"
 
 networks:
   cell: {}

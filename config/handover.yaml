@@ -95,3 +95,8 @@ mocap:                   # where the receiver's hands come from
     local_address: 0.0.0.0
     multicast: true
     stale_after_s: 0.2
+
+viewer:                  # the live 3-D web view (handover run viewer, docs/viewer.md)
+  host: 127.0.0.1        # this machine only; 0.0.0.0 serves the page to the network
+  port: 8080
+  update_hz: 25.0        # scene updates per second sent to the browsers

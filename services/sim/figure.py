@@ -20,9 +20,4 @@ class FigureTracker:
         frame = self._frame
         if frame is None:
             return ()
-        stance = Stance()
-        if frame.height_m is not None:
-            stance = Stance(frame.height_m, stance.standing_x_m, stance.lateral_y_m)
-        if frame.stand is not None:
-            stance = Stance(stance.height_m, frame.stand[0], frame.stand[1])
-        return figure_segments(stance, frame.left, frame.right)
+        return figure_segments(Stance.reported(frame.height_m, frame.stand), frame.left, frame.right)

@@ -31,6 +31,8 @@ def add_command(subparsers: argparse._SubParsersAction) -> None:
     demo.add_argument("--objects", default=None, help="comma-separated objects (default: episode.objects)")
     demo.add_argument("--record", type=Path, default=None, metavar="FILE", help="also write an MCAP recording")
     demo.add_argument("--video", action="store_true", help="also render <run folder>/handover.mp4 (offscreen, 640x480, 20 fps)")
+    demo.add_argument("--view", action="store_true",
+                      help="also serve the live 3-D view (handover run viewer) on viewer.port, this machine only")
     demo.add_argument("--out", type=Path, default=None, help="run folder (default: runs/demo-<time>)")
     demo.add_argument("--config", type=Path, default=None, help="configuration file for every service")
     demo.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
@@ -77,8 +79,15 @@ def demo_command(args: argparse.Namespace) -> int:
         cell.start(args.controller)
         cell.start("grip")
         cell.start("ik")
+        view_url = None
+        if args.view:
+            view_url, view_port = _viewer_url(tree)
+            cell.start("viewer", "--port", str(view_port))
         # the simulator starts the first handover: everyone must be listening by then
-        cell.wait_until_alive(session, ["mocap", args.controller, "grip", "ik"] + (["recorder"] if args.record else []))
+        cell.wait_until_alive(session, ["mocap", args.controller, "grip", "ik"] + (["recorder"] if args.record else [])
+                              + (["viewer"] if args.view else []))
+        if view_url:
+            print(f"live view: {view_url}", file=sys.stderr)
         sim_args = ["--objects", args.objects] if args.objects else []
         if args.video:
             sim_args += ["--video", str(out / "handover.mp4")]
@@ -105,13 +114,32 @@ def demo_command(args: argparse.Namespace) -> int:
     report = write_report(monitor.trace, out / "report.png",
                           title=f"{args.handovers} handovers, {args.controller} controller")
     summary.update(report=str(report) if report else None, run_folder=str(out), exit_codes=exit_codes,
-                   video=str(out / "handover.mp4") if args.video else None)
+                   video=str(out / "handover.mp4") if args.video else None,
+                   viewer=view_url)
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
     if args.json:
         print(json_line(summary))
     else:
         _print_table(summary)
     return 0
+
+
+def _viewer_url(tree: dict) -> tuple[str, int]:
+    """The live view's address: ``viewer.port`` when it is free, else any free port
+    (a demo must not fail because a cell's viewer already runs here)."""
+    import socket
+
+    from services.viewer import ViewerConfig
+    from shared.config import section
+
+    config = section(tree, "viewer", ViewerConfig)
+    with socket.socket() as probe:
+        try:
+            probe.bind((config.host, config.port))
+        except OSError:
+            probe.bind((config.host, 0))
+        port = probe.getsockname()[1]
+    return f"http://{config.host}:{port}", port
 
 
 def _interrupt(signum: int, frame: object) -> None:

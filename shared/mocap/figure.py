@@ -16,6 +16,7 @@ and the viewer into its scene; the physics keeps its palm proxies only.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -42,6 +43,13 @@ class Stance:
     height_m: float = 1.75
     standing_x_m: float = 0.95
     lateral_y_m: float = 0.0
+
+    @classmethod
+    def reported(cls, height_m: float | None, stand: Sequence[float] | None) -> Stance:
+        """From ``mocap/receiver``'s optional ``height_m`` and ``stand``; defaults for what is absent."""
+        default = cls()
+        x_m, y_m = stand if stand is not None else (default.standing_x_m, default.lateral_y_m)
+        return cls(default.height_m if height_m is None else height_m, x_m, y_m)
 
 
 @dataclass(frozen=True, eq=False)
