@@ -6,7 +6,8 @@ directly; it is not re-exported so the rest loads without Zenoh).
 
 from shared.study.analysis import PairedTest, analyse_answers, rank_biserial, summarise_trials, wilcoxon_test
 from shared.study.godspeed import COLUMNS, SCALES, Answers, cronbach_alpha, read_answers
-from shared.study.plan import StudyError, StudyPlan, Trial, balanced_latin_square, make_plan, read_plan, write_plan
+from shared.study.errors import StudyError
+from shared.study.plan import StudyPlan, Trial, balanced_latin_square, make_plan, read_plan, write_plan
 from shared.study.trial_log import TrialRecord, read_trial_logs, write_trial_log
 
 __all__ = [

@@ -21,13 +21,13 @@ once, so one pass fixes the file; nothing is written while any remain.
 
 from __future__ import annotations
 
-import csv
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from shared.study.plan import StudyError
+from shared.study.csv_rows import read_rows
+from shared.study.errors import StudyError
 
 #: scale -> item word pairs (left = 1, right = 5), in the questionnaire's order.
 SCALES: dict[str, tuple[tuple[str, str], ...]] = {
@@ -86,16 +86,7 @@ def read_answers(path: Path, *, conditions: tuple[str, ...] | None = None) -> An
     ``conditions``, when given, are the only condition names accepted, and every
     participant must have rated each of them once.
     """
-    try:
-        with Path(path).open(newline="", encoding="utf-8-sig") as stream:
-            reader = csv.DictReader(stream)
-            header = tuple(reader.fieldnames or ())
-            rows = list(reader)
-    except OSError as error:
-        raise StudyError(f"cannot read answers {path}: {error.strerror}") from None
-    missing = [c for c in COLUMNS if c not in header]
-    if missing:
-        raise StudyError(f"answers {path} lack column(s) {', '.join(missing)}; the layout is: {', '.join(COLUMNS)}")
+    rows = read_rows(path, what="answers", required=COLUMNS)
     if not rows:
         raise StudyError(f"answers {path} have a header but no rows")
     problems: list[str] = []

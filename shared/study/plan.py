@@ -34,14 +34,11 @@ from pathlib import Path
 
 import numpy as np
 
-from shared.errors import HandoverError
+from shared.study.csv_rows import read_rows
+from shared.study.errors import StudyError
 
 CONDITIONS_DEFAULT = ("hsmm", "baseline")
 PLAN_COLUMNS = ("participant", "trial", "block", "condition", "object")
-
-
-class StudyError(HandoverError):
-    """A study file or request is malformed; the message lists what is wrong."""
 
 
 def balanced_latin_square(n: int) -> list[list[int]]:
@@ -149,16 +146,7 @@ def write_plan(plan: StudyPlan, path: Path) -> Path:
 
 def read_plan(path: Path) -> StudyPlan:
     """A plan CSV as written by :func:`write_plan`; StudyError lists every bad row."""
-    try:
-        with Path(path).open(newline="", encoding="utf-8") as stream:
-            reader = csv.DictReader(stream)
-            header = tuple(reader.fieldnames or ())
-            rows = list(reader)
-    except OSError as error:
-        raise StudyError(f"cannot read plan {path}: {error.strerror}") from None
-    missing = [c for c in PLAN_COLUMNS if c not in header]
-    if missing:
-        raise StudyError(f"plan {path} lacks column(s) {', '.join(missing)}; expected {', '.join(PLAN_COLUMNS)}")
+    rows = read_rows(path, what="plan", required=PLAN_COLUMNS)
     trials, problems = [], []
     for line, row in enumerate(rows, start=2):
         try:

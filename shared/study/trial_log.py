@@ -14,7 +14,7 @@ from collections.abc import Sequence
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
-from shared.study.plan import StudyError
+from shared.study.csv_rows import read_rows
 
 
 @dataclass(frozen=True)
@@ -61,14 +61,5 @@ def read_trial_logs(paths: Sequence[Path]) -> list[dict]:
     """Rows of one or more ``trials.csv`` files; StudyError names a file that is not one."""
     rows: list[dict] = []
     for path in paths:
-        try:
-            with Path(path).open(newline="", encoding="utf-8") as stream:
-                reader = csv.DictReader(stream)
-                missing = [c for c in ("participant", "condition", "outcome", "duration_s")
-                           if c not in (reader.fieldnames or ())]
-                if missing:
-                    raise StudyError(f"trial log {path} lacks column(s) {', '.join(missing)}")
-                rows.extend(reader)
-        except OSError as error:
-            raise StudyError(f"cannot read trial log {path}: {error.strerror}") from None
+        rows.extend(read_rows(path, what="trial log", required=("participant", "condition", "outcome", "duration_s")))
     return rows

@@ -10,7 +10,7 @@ from scipy import stats
 
 from shared.study.analysis import analyse_answers, wilcoxon_test
 from shared.study.godspeed import COLUMNS, ITEM_COLUMNS, cronbach_alpha, read_answers
-from shared.study.plan import StudyError
+from shared.study.errors import StudyError
 
 CONDITIONS = ("hsmm", "baseline")
 # likeability per participant (every likeability item ticked the same)
@@ -121,5 +121,5 @@ def test_bad_answers_list_every_problem_and_touch_nothing(tmp_path) -> None:
 def test_missing_columns_name_the_layout(tmp_path) -> None:
     path = tmp_path / "answers.csv"
     path.write_text("participant,condition,likeability_1\nP01,hsmm,3\n")
-    with pytest.raises(StudyError, match="lack column.*anthropomorphism_1.*the layout is"):
+    with pytest.raises(StudyError, match="lacks column.*anthropomorphism_1.*the layout is"):
         read_answers(path)

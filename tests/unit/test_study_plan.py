@@ -6,7 +6,8 @@ from collections import Counter
 
 import pytest
 
-from shared.study.plan import StudyError, balanced_latin_square, make_plan, read_plan, write_plan
+from shared.study.errors import StudyError
+from shared.study.plan import balanced_latin_square, make_plan, read_plan, write_plan
 
 
 @pytest.mark.parametrize("n", [1, 2, 3, 4, 5, 6])
