@@ -94,9 +94,11 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
                         match message:
                             case Event(kind=kind, detail=detail):
                                 detail = detail or {}
-                                if kind == "handover_start" and "depth_m" in detail:
-                                    view.show_object_shape(ObjectShape(str(detail.get("shape", "box")), (
-                                        float(detail["depth_m"]), float(detail["width_m"]), float(detail["height_m"]))))
+                                if kind == "handover_start":
+                                    if (shape := _object_shape(detail, ObjectShape)) is not None:
+                                        view.show_object_shape(shape)
+                                    else:
+                                        node.report_invalid("handover_start sizes", f"no usable sizes in {detail}")
                                 panel.show_event(kind, detail)
                             case ServiceStats(service=service, counters=values):
                                 counters[service] = values
@@ -115,6 +117,18 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
     finally:
         server.stop()
     return 0
+
+
+def _object_shape(detail: dict, shape_type):
+    """The object's shape and size from a ``handover_start`` detail, or None if they are
+    missing or not positive numbers (the viewer then keeps what it shows)."""
+    try:
+        size_m = tuple(float(detail[k]) for k in ("depth_m", "width_m", "height_m"))
+    except (KeyError, TypeError, ValueError):
+        return None
+    if not all(0.0 < s < 5.0 for s in size_m):
+        return None
+    return shape_type(str(detail.get("shape", "box")), size_m)
 
 
 def _draw(view, panel, latest: dict[type, Any]) -> None:

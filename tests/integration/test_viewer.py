@@ -7,6 +7,7 @@ Skips, saying why, only where no Chromium is installed (.ci/run installs Debian'
 
 from __future__ import annotations
 
+import signal
 import threading
 import time
 
@@ -14,7 +15,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from shared.contract import RobotCommand, RobotState, decode, encode
+from shared.contract import Event, RobotCommand, RobotState, decode, encode
 from shared.sim.scene import OVERVIEW_CAMERA_M
 from shared.viewer.scene import ARM_RGB, CAMERA_FOV_RAD, VIEW_TARGET_M
 from tests.browser import HeadlessChromium, find_browser
@@ -104,8 +105,15 @@ def test_viewer_page_shows_the_arms_where_they_are_and_follows_them(cell, tmp_pa
             time.sleep(3.0)
             after = latest.wait()
             second = arm_mask(browser.screenshot(tmp_path / "after.png"))
+            # bad input on the bus: the viewer counts it and goes on
+            session.put(f"handover/{cell.cell}/event/handover_start", encode(Event(
+                kind="handover_start", detail={"index": 9, "depth_m": "deep"}, stamp=time.time(), origin=time.time())))
+            time.sleep(1.0)
     finally:
         session.close()
+    assert viewer.poll() is None, viewer.stderr.read()[-2000:]
+    viewer.send_signal(signal.SIGTERM)
+    assert viewer.wait(timeout=15) == 0
 
     assert first.sum() > 5000 and second.sum() > 5000, (first.sum(), second.sum())
     for state, mask in ((before, first), (after, second)):
