@@ -23,6 +23,9 @@ from typing import Any
 
 HELP = "MuJoCo simulation of both arms, the object and the receiver: robot/command -> robot/state"
 LOG = logging.getLogger("handover.sim")
+# Drawing what is still queued at shutdown stops after this, so the file is finished
+# before a supervisor's patience ends (handover demo waits 30 s).
+VIDEO_CLOSE_S = 20.0
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -125,6 +128,6 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
             if ticker.advance():
                 node.counters.add("overruns")
     if video is not None:
-        video.close()
+        video.close(timeout_s=VIDEO_CLOSE_S)
         LOG.info("wrote %d video frames to %s", video.frames, args.video)
     return 0

@@ -27,14 +27,21 @@ class RenderError(HandoverError):
     """No usable OpenGL backend, or a bad camera / output request."""
 
 
-def make_renderer(model: mujoco.MjModel, width: int, height: int) -> mujoco.Renderer:
+def make_renderer(model: mujoco.MjModel, width: int, height: int, *, multisample: bool = True) -> mujoco.Renderer:
+    """An offscreen renderer; ``multisample`` False draws without anti-aliasing, about 2.5x
+    faster in software GL (the setting is read once, when the GL context is made)."""
+    samples = model.vis.quality.offsamples
     try:
+        if not multisample:
+            model.vis.quality.offsamples = 0
         return mujoco.Renderer(model, height=height, width=width)
     except Exception as exc:  # backends fail with ImportError, RuntimeError or GL errors
         raise RenderError(
             f"cannot create an offscreen OpenGL context ({exc}); set MUJOCO_GL=egl or MUJOCO_GL=osmesa "
             "before starting Python and install libegl1 + libgl1-mesa-dri (egl) or libosmesa6 (osmesa)"
         ) from exc
+    finally:
+        model.vis.quality.offsamples = samples
 
 
 def check_request(camera: str, width: int, height: int) -> None:

@@ -1,7 +1,8 @@
 """Videos of the running cell that never slow the physics down.
 
 Software OpenGL draws a 640x480 frame of the cell in tens of milliseconds, too slow
-to do inside a 50 Hz control loop. So the loop only takes a *snapshot* (joint
+to do inside a 50 Hz control loop (and that is without shadows and anti-aliasing,
+which multiply the cost several times over; bench/bench_video.py). So the loop only takes a *snapshot* (joint
 positions and mocap poses, a few hundred bytes, plus the receiver figure's
 segments) at the video rate, and a worker thread with its own GL context and its
 own ``MjData`` poses the model and renders it; MuJoCo releases the GIL while it
@@ -121,7 +122,7 @@ class BackgroundVideo:
     def _render_all(self) -> None:
         renderers: dict[int, tuple[mujoco.Renderer, mujoco.MjData]] = {}
         try:
-            renderers[id(self._sim.model)] = (make_renderer(self._sim.model, *self._size), mujoco.MjData(self._sim.model))
+            renderers[id(self._sim.model)] = (make_renderer(self._sim.model, *self._size, multisample=False), mujoco.MjData(self._sim.model))
         except RenderError as error:
             self._error = error
             self._ready.set()
@@ -131,7 +132,7 @@ class BackgroundVideo:
             while (snapshot := self._queue.get()) is not None and not self._abandon.is_set():
                 key = id(snapshot.model)
                 if key not in renderers:  # reset() switched objects: another compiled model
-                    renderers[key] = (make_renderer(snapshot.model, *self._size), mujoco.MjData(snapshot.model))
+                    renderers[key] = (make_renderer(snapshot.model, *self._size, multisample=False), mujoco.MjData(snapshot.model))
                 renderer, data = renderers[key]
                 data.qpos[:], data.mocap_pos[:], data.mocap_quat[:] = snapshot.qpos, snapshot.mocap_pos, snapshot.mocap_quat
                 mujoco.mj_kinematics(snapshot.model, data)
