@@ -70,79 +70,36 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
     from shared.contract.keys import ALIVE, ROOT
     from shared.robot import MountConfig
     from shared.runtime import service_node
-    from shared.viewer import CellView, ObjectShape, StatusPanel
+    from shared.viewer import CellPresenter, CellView, StatusPanel
 
     config = section(tree, "viewer", ViewerConfig)
     config = replace(config, **{k: v for k, v in (("host", args.host), ("port", args.port)) if v is not None})
     server = viser.ViserServer(host=config.host, port=config.port, label="handover", verbose=False)
     try:
-        view, panel = CellView(server, section(tree, "robot", MountConfig)), StatusPanel(server)
+        presenter = CellPresenter(CellView(server, section(tree, "robot", MountConfig)), StatusPanel(server))
         LOG.info("viewer on http://%s:%d", config.host, server.get_port())
-        latest: dict[type, Any] = {}
-        counters: dict[str, dict[str, int]] = {}
         alive = _Liveliness()
         with service_node("viewer", tree) as node:
-            for message_type in (RobotState, ReceiverHands, HandsPlan, GripPlan, ServiceStats):
+            for message_type in (RobotState, ReceiverHands, HandsPlan, GripPlan, ServiceStats, Event):
                 node.subscribe(message_type)
-            node.subscribe(Event)
-            token_watch = node.session.liveliness().declare_subscriber(
+            tokens = node.session.liveliness().declare_subscriber(
                 f"{ROOT}/{node.config.cell}/{ALIVE}/*", alive.on_sample, history=True)
-            period_s, next_draw_s, next_table_s = 1.0 / config.update_hz, time.monotonic(), time.monotonic()
+            period_s = 1.0 / config.update_hz
+            next_draw_s = next_table_s = time.monotonic()
             try:
                 while not node.stop.is_set():
                     for message in node.messages(until_s=next_draw_s):
-                        match message:
-                            case Event(kind=kind, detail=detail):
-                                detail = detail or {}
-                                if kind == "handover_start":
-                                    if (shape := _object_shape(detail, ObjectShape)) is not None:
-                                        view.show_object_shape(shape)
-                                    else:
-                                        node.report_invalid("handover_start sizes", f"no usable sizes in {detail}")
-                                panel.show_event(kind, detail)
-                            case ServiceStats(service=service, counters=values):
-                                counters[service] = values
-                            case _:
-                                latest[type(message)] = message
-                    _draw(view, panel, latest)
-                    latest.clear()
+                        if (problem := presenter.take(message)) is not None:
+                            node.report_invalid(type(message).__name__, problem)
+                    presenter.draw()
                     next_draw_s += period_s
-                    if time.monotonic() > next_draw_s:  # drawing fell behind: skip, do not bunch up
+                    if next_draw_s < time.monotonic():  # drawing fell behind: skip, do not bunch up
                         next_draw_s = time.monotonic() + period_s
                     if time.monotonic() >= next_table_s:
-                        panel.show_services(alive.names(), counters)
+                        presenter.show_services(alive.names())
                         next_table_s = time.monotonic() + 1.0
             finally:
-                token_watch.undeclare()
+                tokens.undeclare()
     finally:
         server.stop()
     return 0
-
-
-def _object_shape(detail: dict, shape_type):
-    """The object's shape and size from a ``handover_start`` detail, or None if they are
-    missing or not positive numbers (the viewer then keeps what it shows)."""
-    try:
-        size_m = tuple(float(detail[k]) for k in ("depth_m", "width_m", "height_m"))
-    except (KeyError, TypeError, ValueError):
-        return None
-    if not all(0.0 < s < 5.0 for s in size_m):
-        return None
-    return shape_type(str(detail.get("shape", "box")), size_m)
-
-
-def _draw(view, panel, latest: dict[type, Any]) -> None:
-    """Move every scene node whose message arrived since the last draw."""
-    from shared.contract import GripPlan, HandsPlan, ReceiverHands, RobotState
-    from shared.mocap.figure import Stance
-
-    if (state := latest.get(RobotState)) is not None:
-        view.show_robot(state.q, state.gripper)
-        view.show_object_pose(state.object.position, state.object.quat_wxyz)
-    if (frame := latest.get(ReceiverHands)) is not None:
-        view.show_receiver(frame.left, frame.right, Stance.reported(frame.height_m, frame.stand))
-    if (plan := latest.get(HandsPlan)) is not None:
-        view.show_plan(plan.left, plan.right)
-        panel.show_phase(plan.phase, plan.controller)
-    if (grip := latest.get(GripPlan)) is not None:
-        view.show_grip(grip.left, grip.right)

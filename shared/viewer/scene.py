@@ -53,6 +53,18 @@ class ObjectShape:
     shape: str
     size_m: tuple[float, float, float]
 
+    @classmethod
+    def from_detail(cls, detail: dict) -> ObjectShape | None:
+        """From a ``handover_start`` detail; None when the sizes are missing or not
+        positive numbers below 5 m (the viewer then keeps what it shows)."""
+        try:
+            size_m = tuple(float(detail[k]) for k in ("depth_m", "width_m", "height_m"))
+        except (KeyError, TypeError, ValueError):
+            return None
+        if not all(0.0 < s < 5.0 for s in size_m):
+            return None
+        return cls(str(detail.get("shape", "box")), size_m)  # type: ignore[arg-type]
+
 
 UNKNOWN_OBJECT = ObjectShape("box", (0.12, 0.2, 0.04))
 
