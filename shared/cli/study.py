@@ -35,6 +35,8 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
     run.add_argument("--plan", type=Path, required=True, help="plan CSV from `study plan`")
     run.add_argument("--participant", action="append", default=None,
                      help="participant id to run (repeatable; default: every one in the plan)")
+    run.add_argument("--block", type=int, default=None,
+                     help="run only this block (1, 2, ...): one controller, then the questionnaire")
     run.add_argument("--out", type=Path, required=True,
                      help="folder: <participant>/trials.csv, trials.json, trial_NN.mcap")
     run.add_argument("--start-timeout", type=float, default=30.0, help="seconds a trial may wait to start")
@@ -81,19 +83,23 @@ def plan_command(args: argparse.Namespace) -> int:
 def run_command(args: argparse.Namespace) -> int:
     from shared.bus import BusConfig, Node
     from shared.runtime import stop_on_signals
+    from shared.study.errors import StudyError
     from shared.study.plan import read_plan
     from shared.study.runner import SERVICE, RunConfig, StudyRunner
 
     plan = read_plan(args.plan)
     participants = args.participant or list(plan.participants)
-    trials = [trial for participant in participants for trial in plan.of(participant)]
+    chosen = {p: [t for t in plan.of(p) if args.block is None or t.block == args.block] for p in participants}
+    trials = [trial for planned in chosen.values() for trial in planned]
+    if not trials:
+        raise StudyError(f"no trials in block {args.block} of {', '.join(participants)}")
     config = RunConfig(start_timeout_s=args.start_timeout, end_timeout_s=args.end_timeout)
     with Node(SERVICE, BusConfig.from_tree(config_from_args(args))) as node:
         stop_on_signals(node.stop)
         runner = StudyRunner(node, args.out, config)
         records = []
         for participant in participants:
-            records += runner.run(plan.of(participant), on_trial=lambda r: None if args.json else print(
+            records += runner.run(chosen[participant], on_trial=lambda r: None if args.json else print(
                 f"{r.trial_id:<8} {r.condition:<9} {r.object:<10} {r.outcome:<10} "
                 f"{'' if r.duration_s is None else f'{r.duration_s:.1f} s'}"))
     summary = {"trials": len(records), "planned": len(trials),

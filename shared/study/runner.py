@@ -11,6 +11,7 @@ planned controller, and only it, steered the robot.
 from __future__ import annotations
 
 import logging
+import threading
 import time
 from collections import Counter
 from collections.abc import Callable, Sequence
@@ -22,7 +23,7 @@ from shared.contract import Event, HandsPlan
 from shared.episode import EpisodeGate
 from shared.recording import LoggedSample, McapLog
 from shared.study.plan import Trial
-from shared.study.trial_log import TrialRecord, write_trial_log
+from shared.study.trial_log import TrialRecord, merge_records, read_trial_records, write_trial_log
 from shared.trials import TRIAL_REQUEST
 
 LOG = logging.getLogger("handover.study")
@@ -33,11 +34,13 @@ SERVICE = "study"
 class RunConfig:
     """``start_timeout_s``: how long a request may go unanswered; ``end_timeout_s``: how
     long after its start a trial may take (keep it above ``episode.timeout_s``);
-    ``resend_s``: the request is repeated this often until the start is seen."""
+    ``resend_s``: the request is repeated this often until the start is seen;
+    ``end_record_wait_s``: how long the recording may lag the runner in seeing the end."""
 
     start_timeout_s: float = 30.0
     end_timeout_s: float = 60.0
     resend_s: float = 1.0
+    end_record_wait_s: float = 2.0
 
 
 def trial_id(trial: Trial) -> str:
@@ -57,12 +60,15 @@ class StudyRunner:
 
     def run(self, trials: Sequence[Trial], on_trial: Callable[[TrialRecord], None] = lambda r: None,
             ) -> list[TrialRecord]:
-        """Every trial in order; the participant's log is rewritten after each one."""
+        """Every trial in order; after each one the participant's log is rewritten with it
+        merged into what earlier runs logged there."""
         records: list[TrialRecord] = []
         for trial in trials:
+            folder = self.out / trial.participant
+            earlier = read_trial_records(folder)
             record = self.run_trial(trial)
             records.append(record)
-            write_trial_log(records, self.out / trial.participant)
+            write_trial_log(merge_records(earlier, [record]), folder)
             on_trial(record)
         return records
 
@@ -70,12 +76,20 @@ class StudyRunner:
         ident = trial_id(trial)
         path = self.out / trial.participant / f"trial_{trial.trial:02d}.mcap"
         log = McapLog(path)
-        recorder = self.node.session.declare_subscriber(
-            f"handover/{self.node.config.cell}/**",
-            lambda sample: log.write(LoggedSample(str(sample.key_expr), time.time_ns(), sample.payload.to_bytes())),
-        )
+        ends_recorded = threading.Event()
+
+        def record(sample) -> None:
+            key = str(sample.key_expr)
+            log.write(LoggedSample(key, time.time_ns(), sample.payload.to_bytes()))
+            if key.endswith("/event/handover_end"):
+                ends_recorded.set()
+
+        recorder = self.node.session.declare_subscriber(f"handover/{self.node.config.cell}/**", record)
         try:
             started, ended, plans, requested_s = self._drive(trial, ident)
+            # the runner's own subscriber may see the end before the recording's callback does
+            if ended is not None:
+                ends_recorded.wait(timeout=self.config.end_record_wait_s)
         finally:
             recorder.undeclare()
             log.close()

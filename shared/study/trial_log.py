@@ -1,7 +1,8 @@
 """The trial log ``study run`` writes: one row per trial, as CSV and as JSON.
 
 Both files are rewritten after every trial, so an interrupted session keeps every
-trial that ended. ``outcome`` is the cell's (``succeeded``, ``dropped``,
+trial that ended, and a participant's log gathers every run into their folder (one
+block now, the next after the questionnaire): a trial run again replaces its row. ``outcome`` is the cell's (``succeeded``, ``dropped``,
 ``timed_out``) or the runner's own when the cell never said: ``no_start`` (no
 ``handover_start`` for the trial within the timeout) or ``no_end``.
 """
@@ -15,6 +16,7 @@ from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
 from shared.study.csv_rows import read_rows
+from shared.study.errors import StudyError
 
 
 @dataclass(frozen=True)
@@ -55,6 +57,23 @@ def write_trial_log(records: Sequence[TrialRecord], folder: Path) -> tuple[Path,
             writer.writerow({k: "" if v is None else v for k, v in asdict(record).items()})
     json_path.write_text(json.dumps([asdict(r) for r in records], indent=2) + "\n", encoding="utf-8")
     return csv_path, json_path
+
+
+def read_trial_records(folder: Path) -> list[TrialRecord]:
+    """The records of ``folder/trials.json``, none if there is no such file yet."""
+    path = Path(folder) / "trials.json"
+    if not path.exists():
+        return []
+    try:
+        return [TrialRecord(**row) for row in json.loads(path.read_text(encoding="utf-8"))]
+    except (OSError, ValueError, TypeError) as error:
+        raise StudyError(f"{path} is not a trial log this version wrote ({error}); move it away to start afresh") from None
+
+
+def merge_records(earlier: Sequence[TrialRecord], new: Sequence[TrialRecord]) -> list[TrialRecord]:
+    """``earlier`` with ``new`` added, a repeated trial replaced, in trial order."""
+    by_trial = {r.trial_id: r for r in earlier} | {r.trial_id: r for r in new}
+    return sorted(by_trial.values(), key=lambda r: (r.participant, r.trial))
 
 
 def read_trial_logs(paths: Sequence[Path]) -> list[dict]:

@@ -17,6 +17,11 @@ from shared.study.plan import make_plan, write_plan
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
 OBJECT = "book"
+# Zenoh orders messages per key, not across keys: a mocap frame sent after the start
+# can reach a planner before the start does, and the planner that steered the previous
+# trial answers it. That happens within a couple of 50 Hz frames of the start.
+SWITCH_S = 0.25
+MAX_LATE_PLANS = 3
 
 
 def _wait_for(cell, names: list[str]) -> None:
@@ -39,10 +44,13 @@ def test_two_participants_run_recorded_with_the_planned_controllers(cell, tmp_pa
     cell.service("sim", "--await-trials", "--objects", OBJECT)
     _wait_for(cell, ["sim"])
     out = tmp_path / "run"
-    result = cell.cli("study", "run", "--plan", str(plan_path), "--out", str(out), "--json", timeout_s=300)
-    assert result.returncode == 0, result.stderr[-3000:]
-    summary = json.loads(result.stdout)
-    assert summary["trials"] == summary["planned"] == 4
+    # as a session goes: a block, the questionnaire, the next block; the logs gather every run
+    for selection in (["--participant", "P01", "--block", "1"], ["--block", "2"], ["--participant", "P02", "--block", "1"]):
+        result = cell.cli("study", "run", "--plan", str(plan_path), "--out", str(out), "--json", *selection,
+                          timeout_s=300)
+        assert result.returncode == 0, result.stderr[-3000:]
+        summary = json.loads(result.stdout)
+        assert summary["trials"] == summary["planned"] == (2 if selection[0] == "--block" else 1), selection
 
     orders = set()
     for participant in plan.participants:
@@ -59,15 +67,18 @@ def test_two_participants_run_recorded_with_the_planned_controllers(cell, tmp_pa
             assert float(row["duration_s"]) > 0 and float(row["start_wait_s"]) >= 0
             other = "baseline" if row["condition"] == "hsmm" else "hsmm"
             assert int(row[f"plans_{row['condition']}"]) > 10, row
-            assert int(row[f"plans_{other}"]) == 0, row
+            # the other planner may answer a frame or two that reach it before the start does
+            assert int(row[f"plans_{other}"]) <= MAX_LATE_PLANS, row
             _check_recording(row)
     assert orders == {("hsmm", "baseline"), ("baseline", "hsmm")}  # the switch went both ways
 
 
 def _check_recording(row: dict) -> None:
-    """The trial's MCAP holds its start and end, and plans of its controller alone."""
+    """The trial's MCAP holds its start and end, and plans of its controller alone once
+    the switch has reached the planners (within SWITCH_S of the start)."""
     start = end = None
     controllers = set()
+    late = []
     for sample in read_samples(row["recording"]):
         message = decode_for_key(sample.key, sample.data)
         if isinstance(message, Event) and message.kind == "handover_start" and message.detail["trial"] == row["trial_id"]:
@@ -76,7 +87,11 @@ def _check_recording(row: dict) -> None:
         elif isinstance(message, Event) and message.kind == "handover_end" and start is not None:
             end = message
         elif isinstance(message, HandsPlan) and start is not None and end is None and message.origin >= start.stamp:
-            controllers.add(message.controller)
+            if message.origin - start.stamp > SWITCH_S:
+                controllers.add(message.controller)
+            elif message.controller != row["condition"]:
+                late.append(message.origin - start.stamp)
     assert start is not None and end is not None, row["recording"]
     assert end.detail["outcome"] == row["outcome"]
     assert controllers == {row["condition"]}
+    assert len(late) <= MAX_LATE_PLANS, late
