@@ -40,7 +40,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--video-fps", type=float, default=20.0, help="frames per second of --video")
     parser.add_argument(
         "--await-trials", action="store_true",
-        help="start a handover only on event/trial_request (a study drives the cell; shared/trials.py)",
+        help="start a handover only on event/trial_request (a study drives the cell; shared/sim/trials.py)",
     )
 
 
@@ -49,12 +49,15 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
         os.environ.setdefault("MUJOCO_GL", "egl")  # read by MuJoCo at import, below
     from services.sim.adapter import state_message
     from shared.config import section
-    from shared.contract import Event, ReceiverHands, RobotCommand, RobotState
-    from shared.episode import EpisodeConfig, EpisodeGate, EpisodeMonitor
+    from shared.contract import (
+        HandoverEnd, HandoverStart, HandoverStartDetail, ReceiverHands, RobotCommand, RobotState, TrialRequest,
+    )
+    from shared.episode import EpisodeGate
     from shared.robot import MountConfig
     from shared.runtime import ControlConfig, Ticker, service_node
     from shared.sim import SimConfig, Simulator
-    from shared.trials import TRIAL_REQUEST, TrialRequests
+    from shared.sim.episode import EpisodeConfig, EpisodeMonitor
+    from shared.sim.trials import TrialRequests
 
     mount = dataclasses.replace(section(tree, "robot", MountConfig), collision="mesh")
     period_s = section(tree, "control", ControlConfig).period_s
@@ -76,9 +79,9 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
         node.subscribe(RobotCommand)
         node.subscribe(ReceiverHands)
         publish_state = node.publisher(RobotState)
-        announce_start = node.publisher(Event, "handover_start")
-        announce_end = node.publisher(Event, "handover_end")
-        node.subscribe(Event, TRIAL_REQUEST)
+        announce_start = node.publisher(HandoverStart)
+        announce_end = node.publisher(HandoverEnd)
+        node.subscribe(TrialRequest)
 
         def start(index: int) -> EpisodeMonitor | None:
             if (trial := trials.next_trial()) is None:
@@ -86,11 +89,11 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
             name = trial.object_name
             state = simulator.reset(name)
             depth_m, width_m, height_m = simulator.obj.size_m
-            gate.start(announce_start.put(Event(kind="handover_start", detail={
-                "index": index, "object": name, "grip_width_m": simulator.obj.grip_width_m,
-                "shape": simulator.obj.shape.value, "depth_m": depth_m, "width_m": width_m, "height_m": height_m,
-                **trial.detail,
-            })))
+            gate.start(announce_start.put(HandoverStart(detail=HandoverStartDetail(
+                index=index, object=name, grip_width_m=simulator.obj.grip_width_m,
+                shape=simulator.obj.shape.value, depth_m=depth_m, width_m=width_m, height_m=height_m,
+                controller=trial.controller, trial=trial.trial,
+            ))))
             LOG.info("handover %d: %s", index, name)
             return EpisodeMonitor(episode, index=index, object_name=name, start=state)
 
@@ -109,7 +112,7 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
                         # A person who has taken the object keeps it, whatever phase the
                         # source reports: only the robot's release can drop it.
                         simulator.set_receiver_hands(left, right, grasping=True)
-                    case Event(kind=kind, detail=detail) if kind == TRIAL_REQUEST:
+                    case TrialRequest(detail=detail):
                         if (problem := trials.request(detail)) is not None:
                             node.report_invalid("trial_request", problem)
             state = simulator.step(period_s)
@@ -121,7 +124,7 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
             if monitor is None:
                 monitor = start(index)
             elif report is not None:
-                announce_end.put(Event(kind="handover_end", detail=report.detail()))
+                announce_end.put(HandoverEnd(detail=report.detail()))
                 LOG.info("handover %d %s after %.1f s", report.index, report.outcome, report.duration_s)
                 index += 1
                 monitor = start(index)

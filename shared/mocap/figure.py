@@ -32,6 +32,9 @@ UPPER_ARM_RATIO = 0.186
 FOREARM_TO_PALM_RATIO = 0.146 + 0.054
 HIP_SEPARATION_RATIO = 0.10
 SIDES = ("left", "right")
+SKIN_RGBA = (0.93, 0.74, 0.60, 1.0)
+SHIRT_RGBA = (0.22, 0.42, 0.68, 1.0)
+TROUSERS_RGBA = (0.22, 0.22, 0.27, 1.0)
 
 
 @dataclass(frozen=True)
@@ -60,6 +63,14 @@ class Segment:
     start: NDArray[np.float64]
     end: NDArray[np.float64]
     radius_m: float
+
+
+def segment_rgba(name: str) -> tuple[float, float, float, float]:
+    """The figure's colours, the same in the sim's videos and the viewer: skin where a
+    person shows it, a shirt, trousers."""
+    if name in ("head", "neck") or name.endswith("forearm"):
+        return SKIN_RGBA
+    return TROUSERS_RGBA if name.endswith("leg") else SHIRT_RGBA
 
 
 def _elbow(shoulder: NDArray, hand: NDArray, outward: NDArray, upper_m: float, lower_m: float) -> NDArray:

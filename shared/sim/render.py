@@ -18,7 +18,7 @@ import numpy as np
 from PIL import Image
 
 from shared.errors import HandoverError
-from shared.mocap.figure import Segment
+from shared.mocap.figure import Segment, segment_rgba
 from shared.sim.scene import CAMERAS
 from shared.sim.simulator import Simulator
 
@@ -49,18 +49,6 @@ def check_request(camera: str, width: int, height: int) -> None:
         raise RenderError(f"unknown camera {camera!r}; valid: {', '.join(CAMERAS)}")
     if not (16 <= width <= 1920 and 16 <= height <= 1080):
         raise RenderError(f"image size {width}x{height} outside 16x16 .. 1920x1080")
-
-
-SKIN_RGBA = (0.93, 0.74, 0.60, 1.0)
-SHIRT_RGBA = (0.22, 0.42, 0.68, 1.0)
-TROUSERS_RGBA = (0.22, 0.22, 0.27, 1.0)
-
-
-def segment_rgba(name: str) -> tuple[float, float, float, float]:
-    """The receiver figure's colours: skin where a person shows it, a shirt, trousers."""
-    if name in ("head", "neck") or name.endswith("forearm"):
-        return SKIN_RGBA
-    return TROUSERS_RGBA if name.endswith("leg") else SHIRT_RGBA
 
 
 def draw_figure(scene: mujoco.MjvScene, segments: Sequence[Segment]) -> None:

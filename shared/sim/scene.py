@@ -25,18 +25,17 @@ from shared.robot import (
 )
 from shared.sim.config import SimConfig
 from shared.objects import HandoverObject, Shape
+from shared.overview_camera import OVERVIEW_CAMERA_POS_M, OVERVIEW_CAMERA_TARGET_M
+from shared.receiver_palm import RECEIVER_PALM_HALF_M
 
 SIDES = ("left", "right")
 OBJECT_BODY = "object"
 FLOOR_GEOM = "floor"
 CAMERAS = ("front", "side", "top", "overview")
-# The overview camera stands off to the side and front so it sees both arms and the whole person.
-OVERVIEW_CAMERA_M = {"pos": (1.3, -2.6, 1.45), "target": (0.45, 0.0, 0.9)}
+
 # Where the receiver's hands wait before the first mocap frame: out of reach of
 # everything, so an absent receiver cannot touch the object.
 RECEIVER_PARK_M = {"left": (2.0, -0.3, 1.0), "right": (2.0, 0.3, 1.0)}
-# Palm proxy: 9 cm long (x), 2.4 cm thick (y, the palm faces the object), 12 cm tall.
-RECEIVER_PALM_HALF_M = (0.045, 0.012, 0.06)
 
 
 @dataclass(frozen=True)
@@ -157,7 +156,8 @@ def _add_environment(spec: mujoco.MjSpec) -> None:
     world.add_camera(name="front", pos=[2.2, 0.0, 1.35], xyaxes=[0, 1, 0, -0.2, 0, 1])
     world.add_camera(name="side", pos=[0.55, -2.0, 1.2], xyaxes=[1, 0, 0, 0, 0.1, 1])
     world.add_camera(name="top", pos=[0.55, 0.0, 3.2], xyaxes=[0, 1, 0, -1, 0, 0])
-    world.add_camera(name="overview", pos=list(OVERVIEW_CAMERA_M["pos"]), xyaxes=_look_at(**OVERVIEW_CAMERA_M))
+    world.add_camera(name="overview", pos=list(OVERVIEW_CAMERA_POS_M),
+                     xyaxes=_look_at(OVERVIEW_CAMERA_POS_M, OVERVIEW_CAMERA_TARGET_M))
 
 
 def _look_at(pos: tuple[float, ...], target: tuple[float, ...]) -> list[float]:

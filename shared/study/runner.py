@@ -2,7 +2,7 @@
 
 The runner is one more participant on the bus (service name ``study``): for each
 trial it starts an MCAP recording of the whole cell, publishes
-``event/trial_request`` (shared/trials.py) until the cell announces the trial's
+``event/trial_request`` (shared/sim/trials.py) until the cell announces the trial's
 ``handover_start``, then waits for the matching ``handover_end``. It counts the
 ``plan/hands`` of each controller while the trial runs, which shows whether the
 planned controller, and only it, steered the robot.
@@ -19,12 +19,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from shared.bus import Node
-from shared.contract import Event, HandsPlan
+from shared.contract import HandoverEnd, HandoverStart, HandsPlan, TrialRequest, TrialRequestDetail
 from shared.episode import EpisodeGate
 from shared.recording import LoggedSample, McapLog
 from shared.study.plan import Trial
 from shared.study.trial_log import TrialRecord, merge_records, read_trial_records, write_trial_log
-from shared.trials import TRIAL_REQUEST
 
 LOG = logging.getLogger("handover.study")
 SERVICE = "study"
@@ -52,10 +51,10 @@ class StudyRunner:
 
     def __init__(self, node: Node, out: Path, config: RunConfig = RunConfig()) -> None:
         self.node, self.out, self.config = node, Path(out), config
-        node.subscribe(Event, "handover_start")
-        node.subscribe(Event, "handover_end")
+        node.subscribe(HandoverStart)
+        node.subscribe(HandoverEnd)
         node.subscribe(HandsPlan)
-        self._request = node.publisher(Event, TRIAL_REQUEST)
+        self._request = node.publisher(TrialRequest)
         self._gate = EpisodeGate()
 
     def run(self, trials: Sequence[Trial], on_trial: Callable[[TrialRecord], None] = lambda r: None,
@@ -93,15 +92,14 @@ class StudyRunner:
         finally:
             recorder.undeclare()
             log.close()
-        detail = (ended.detail or {}) if ended is not None else {}
-        outcome = str(detail.get("outcome", "no_end" if started is not None else "no_start"))
+        outcome = ended.detail.outcome if ended is not None else ("no_end" if started is not None else "no_start")
         LOG.info("trial %s (%s, %s): %s", ident, trial.condition, trial.object, outcome)
         return TrialRecord(
             participant=trial.participant, trial=trial.trial, block=trial.block, condition=trial.condition,
             object=trial.object, trial_id=ident,
-            handover_index=None if started is None else int(started.detail["index"]),
+            handover_index=None if started is None else started.detail.index,
             outcome=outcome,
-            duration_s=detail.get("duration_s"),
+            duration_s=None if ended is None else ended.detail.duration_s,
             requested_at_s=requested_s,
             started_at_s=None if started is None else started.stamp,
             ended_at_s=None if ended is None else ended.stamp,
@@ -110,11 +108,10 @@ class StudyRunner:
             recording=str(path), recorded_messages=log.count,
         )
 
-    def _drive(self, trial: Trial, ident: str) -> tuple[Event | None, Event | None, Counter, float]:
-        request = Event(kind=TRIAL_REQUEST, detail={"trial": ident, "object": trial.object,
-                                                    "controller": trial.condition})
+    def _drive(self, trial: Trial, ident: str) -> tuple[HandoverStart | None, HandoverEnd | None, Counter, float]:
+        request = TrialRequest(detail=TrialRequestDetail(trial=ident, object=trial.object, controller=trial.condition))
         requested_s = self._request.put(request).stamp
-        started: Event | None = None
+        started: HandoverStart | None = None
         plans: Counter = Counter()
         resend_at = time.monotonic() + self.config.resend_s
         deadline = time.monotonic() + self.config.start_timeout_s
@@ -130,11 +127,10 @@ class StudyRunner:
                 continue
             for message in self._gate.screen([received.message], self.node.counters):
                 match message:
-                    case Event(kind="handover_start", detail=detail) if (detail or {}).get("trial") == ident:
+                    case HandoverStart(detail=detail) if detail.trial == ident:
                         started = message
                         deadline = time.monotonic() + self.config.end_timeout_s
-                    case Event(kind="handover_end", detail=detail) if (
-                            started is not None and (detail or {}).get("index") == started.detail["index"]):
+                    case HandoverEnd(detail=detail) if started is not None and detail.index == started.detail.index:
                         return started, message, plans, requested_s
                     case HandsPlan(controller=controller) if started is not None:
                         plans[controller or "unnamed"] += 1

@@ -17,10 +17,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from shared.mocap.figure import Segment, Stance, figure_segments
+from shared.mocap.figure import Segment, Stance, figure_segments, segment_rgba
+from shared.overview_camera import OVERVIEW_CAMERA_POS_M
+from shared.receiver_palm import RECEIVER_PALM_HALF_M
 from shared.robot import MountConfig, arm_joint_names, bimanual_urdf, finger_joint_names
-from shared.sim.render import segment_rgba
-from shared.sim.scene import OVERVIEW_CAMERA_M, RECEIVER_PALM_HALF_M
 
 ARM_RGB = (0.16, 0.62, 0.52)  # teal: nothing else in the cell has this colour
 OBJECT_RGB = (0.85, 0.45, 0.15)
@@ -79,9 +79,9 @@ class CellView:
         self.server = server
         scene = server.scene
         scene.set_up_direction("+z")
-        # the sim video's overview camera: both arms and the whole person in view
+        # where the sim video's overview camera stands: both arms and the whole person in view
         camera = server.initial_camera
-        camera.position, camera.look_at = OVERVIEW_CAMERA_M["pos"], VIEW_TARGET_M
+        camera.position, camera.look_at = OVERVIEW_CAMERA_POS_M, VIEW_TARGET_M
         camera.up, camera.fov = (0.0, 0.0, 1.0), float(CAMERA_FOV_RAD)
         scene.add_grid("/floor", width=4.0, height=4.0, position=(0.5, 0.0, 0.0), cell_size=0.25)
         urdf = yourdfpy.URDF.load(str(bimanual_urdf(mount)), build_scene_graph=True, load_meshes=True)

@@ -11,7 +11,7 @@ import json
 
 import pytest
 
-from shared.contract import Event, HandsPlan, decode_for_key
+from shared.contract import HandoverEnd, HandoverStart, HandsPlan, decode_for_key
 from shared.recording.mcap_log import read_samples
 from shared.study.plan import make_plan, write_plan
 
@@ -26,7 +26,7 @@ MAX_LATE_PLANS = 3
 
 def _wait_for(cell, names: list[str]) -> None:
     from shared.bus import BusConfig, open_client_session
-    from shared.demo.cell import wait_for_services
+    from services.cli.demo.cell import wait_for_services
 
     session = open_client_session(BusConfig(connect=(cell.endpoint,), cell=cell.cell))
     try:
@@ -81,10 +81,10 @@ def _check_recording(row: dict) -> None:
     late = []
     for sample in read_samples(row["recording"]):
         message = decode_for_key(sample.key, sample.data)
-        if isinstance(message, Event) and message.kind == "handover_start" and message.detail["trial"] == row["trial_id"]:
+        if isinstance(message, HandoverStart) and message.detail.trial == row["trial_id"]:
             start = message
-            assert message.detail["controller"] == row["condition"] and message.detail["object"] == OBJECT
-        elif isinstance(message, Event) and message.kind == "handover_end" and start is not None:
+            assert message.detail.controller == row["condition"] and message.detail.object == OBJECT
+        elif isinstance(message, HandoverEnd) and start is not None:
             end = message
         elif isinstance(message, HandsPlan) and start is not None and end is None and message.origin >= start.stamp:
             if message.origin - start.stamp > SWITCH_S:
@@ -92,6 +92,6 @@ def _check_recording(row: dict) -> None:
             elif message.controller != row["condition"]:
                 late.append(message.origin - start.stamp)
     assert start is not None and end is not None, row["recording"]
-    assert end.detail["outcome"] == row["outcome"]
+    assert end.detail.outcome == row["outcome"]
     assert controllers == {row["condition"]}
     assert len(late) <= MAX_LATE_PLANS, late

@@ -16,7 +16,7 @@ import pytest
 from PIL import Image
 
 from shared.contract import Event, RobotCommand, RobotState, decode, encode
-from shared.sim.scene import OVERVIEW_CAMERA_M
+from shared.overview_camera import OVERVIEW_CAMERA_POS_M
 from shared.viewer.scene import ARM_RGB, CAMERA_FOV_RAD, VIEW_TARGET_M
 from tests.browser import HeadlessChromium, find_browser
 from tests.conftest import free_port, wait_for_port
@@ -28,7 +28,7 @@ PAGE_SETTLE_S = 12.0  # software WebGL: page load, meshes, first frames
 
 def project(point: np.ndarray) -> tuple[float, float]:
     """Pixel of a world point through the viewer's initial camera (three.js pinhole)."""
-    position, target = np.array(OVERVIEW_CAMERA_M["pos"]), np.array(VIEW_TARGET_M)
+    position, target = np.array(OVERVIEW_CAMERA_POS_M), np.array(VIEW_TARGET_M)
     forward = (target - position) / np.linalg.norm(target - position)
     right = np.cross(forward, [0.0, 0.0, 1.0])
     right /= np.linalg.norm(right)

@@ -17,7 +17,7 @@ import pytest
 from PIL import Image
 
 from shared.mocap.figure import Stance, figure_segments
-from shared.sim.render import SHIRT_RGBA
+from shared.mocap.figure import SHIRT_RGBA
 
 NO_GL_EXIT = 3
 HANDS = ([0.62, -0.12, 1.0], [0.62, 0.12, 1.0])

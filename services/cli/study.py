@@ -13,7 +13,7 @@ import json
 import sys
 from pathlib import Path
 
-from shared.cli.app import json_line
+from services.cli.output import json_line
 from shared.config import add_config_args, config_from_args
 
 
@@ -61,7 +61,7 @@ def _names(text: str) -> tuple[str, ...]:
 
 def plan_command(args: argparse.Namespace) -> int:
     from shared.config import section
-    from shared.episode import EpisodeConfig
+    from shared.sim.episode import EpisodeConfig
     from shared.objects import get_object
     from shared.study.plan import make_plan, write_plan
 
