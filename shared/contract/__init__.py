@@ -3,6 +3,7 @@
 from shared.contract.codec import decode, decode_for_key, encode
 from shared.contract.keys import alive_key, check_name, message_type_for_key, topic_key
 from shared.contract.messages import (
+    CONTROLLERS,
     GRIPPER_MAX_OPENING_M,
     MESSAGE_TYPES,
     PHASES,
@@ -27,6 +28,7 @@ from shared.contract.messages import (
 )
 
 __all__ = [
+    "CONTROLLERS",
     "GRIPPER_MAX_OPENING_M",
     "MESSAGE_TYPES",
     "PHASES",

@@ -31,6 +31,7 @@ SCHEMA_VERSION = 1
 ARM_JOINTS = 7
 ROBOT_JOINTS = 2 * ARM_JOINTS
 PHASES = ("reach", "transfer", "retreat")
+CONTROLLERS = ("hsmm", "baseline")  # the planners a handover_start may name, and HandsPlan.controller
 GRIPPER_MAX_OPENING_M = 0.08
 
 _POSITION = Vector(3, Real(-100.0, 100.0))

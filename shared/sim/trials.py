@@ -21,10 +21,8 @@ import itertools
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from shared.contract import TrialRequestDetail
+from shared.contract import CONTROLLERS, TrialRequestDetail
 from shared.objects import object_names
-
-CONTROLLERS = ("hsmm", "baseline")
 
 
 @dataclass(frozen=True)

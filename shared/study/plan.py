@@ -34,10 +34,11 @@ from pathlib import Path
 
 import numpy as np
 
+from shared.contract import CONTROLLERS
 from shared.study.csv_rows import read_rows
 from shared.study.errors import StudyError
 
-CONDITIONS_DEFAULT = ("hsmm", "baseline")
+CONDITIONS_DEFAULT = CONTROLLERS
 PLAN_COLUMNS = ("participant", "trial", "block", "condition", "object")
 
 

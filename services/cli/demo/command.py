@@ -16,8 +16,8 @@ import time
 from pathlib import Path
 
 from services.cli.output import json_line
+from shared.contract import CONTROLLERS
 
-CONTROLLERS = ("hsmm", "baseline")
 STARTUP_S = 90.0
 
 
