@@ -70,9 +70,15 @@ class HeadlessChromium:
                     raise RuntimeError(f"{method}: {reply['error']}")
                 return reply.get("result", {})
 
-    def open(self, url: str) -> None:
+    def open(self, url: str, timeout_s: float = 60.0) -> None:
+        """Navigate and wait for the page's load event."""
         self.call("Page.enable")
         self.call("Page.navigate", url=url)
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            if json.loads(self._socket.recv(timeout=timeout_s)).get("method") == "Page.loadEventFired":
+                return
+        raise RuntimeError(f"{url} did not load within {timeout_s} s")
 
     def screenshot(self, path: Path) -> Path:
         data = self.call("Page.captureScreenshot", format="png")["data"]

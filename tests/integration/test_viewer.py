@@ -23,7 +23,8 @@ from tests.conftest import free_port, wait_for_port
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
 WIDTH, HEIGHT = 1024, 768
-PAGE_SETTLE_S = 12.0  # software WebGL: page load, meshes, first frames
+PAGE_LOAD_S = 90.0
+ARMS_DRAWN_PX = 5000  # both arms fill far more than this at 1024x768
 
 
 def project(point: np.ndarray) -> tuple[float, float]:
@@ -45,6 +46,17 @@ def arm_mask(path) -> np.ndarray:
     red, green, blue = pixels[..., 0], pixels[..., 1], pixels[..., 2]
     assert ARM_RGB[1] - ARM_RGB[0] > 0.3 and ARM_RGB[2] - ARM_RGB[0] > 0.3  # the hue looked for
     return (green > red + 50) & (blue > red + 35) & (green > 60)
+
+
+def drawn_arms(browser: HeadlessChromium, path) -> np.ndarray:
+    """The arm mask of the first screenshot in which the scene is drawn: software WebGL on a
+    loaded machine takes seconds to load the page and the meshes, and the page fades the
+    scene out while its WebSocket reconnects."""
+    deadline = time.monotonic() + PAGE_LOAD_S
+    while (mask := arm_mask(browser.screenshot(path))).sum() < ARMS_DRAWN_PX:
+        assert time.monotonic() < deadline, f"no arms drawn after {PAGE_LOAD_S} s; last screenshot {path}"
+        time.sleep(1.0)
+    return mask
 
 
 def arm_pixels_near(mask: np.ndarray, point: np.ndarray, radius_px: int = 45) -> int:
@@ -89,9 +101,10 @@ def test_viewer_page_shows_the_arms_where_they_are_and_follows_them(cell, tmp_pa
             browser.call("Emulation.setDeviceMetricsOverride", width=WIDTH, height=HEIGHT,
                          deviceScaleFactor=1, mobile=False)
             browser.open(f"http://127.0.0.1:{port}")
-            time.sleep(PAGE_SETTLE_S)
-            before = latest.wait()
-            first = arm_mask(browser.screenshot(tmp_path / "before.png"))
+            drawn_arms(browser, tmp_path / "loading.png")
+            time.sleep(1.0)
+            before = latest.wait()  # the robot holds still: this is the pose the screenshot shows
+            first = drawn_arms(browser, tmp_path / "before.png")
 
             # bend both elbows (j4) and turn both wrists (j6): the arms visibly move
             q = np.array(before.q)
@@ -104,7 +117,7 @@ def test_viewer_page_shows_the_arms_where_they_are_and_follows_them(cell, tmp_pa
                 time.sleep(0.3)
             time.sleep(3.0)
             after = latest.wait()
-            second = arm_mask(browser.screenshot(tmp_path / "after.png"))
+            second = drawn_arms(browser, tmp_path / "after.png")
             # bad input on the bus: the viewer counts it and goes on
             session.put(f"handover/{cell.cell}/event/handover_start", encode(Event(
                 kind="handover_start", detail={"index": 9, "depth_m": "deep"}, stamp=time.time(), origin=time.time())))
@@ -115,7 +128,7 @@ def test_viewer_page_shows_the_arms_where_they_are_and_follows_them(cell, tmp_pa
     viewer.send_signal(signal.SIGTERM)
     assert viewer.wait(timeout=15) == 0
 
-    assert first.sum() > 5000 and second.sum() > 5000, (first.sum(), second.sum())
+    assert first.sum() > ARMS_DRAWN_PX and second.sum() > ARMS_DRAWN_PX, (first.sum(), second.sum())
     for state, mask in ((before, first), (after, second)):
         for hand in (state.hands.left, state.hands.right):
             assert arm_pixels_near(mask, np.array(hand)) > 300, (hand, project(np.array(hand)))
