@@ -38,6 +38,8 @@ _POSITION = Vector(3, Real(-100.0, 100.0))
 _JOINTS = Vector(ROBOT_JOINTS, Real(-10.0, 10.0))
 _GRIPPER = Vector(2, Real(0.0, GRIPPER_MAX_OPENING_M))
 _STAMP = Real(0.0, 1e12)
+_INPUTS_DOC = ("`seq` of each input this was computed from, by topic (a role after ':', e.g. "
+               "'robot/state:hold'); lets `handover check` rebuild the stage exactly")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -139,6 +141,7 @@ class HandsPlan(Message):
         Probabilities(len(PHASES)), doc="probabilities of (reach, transfer, retreat)"
     )
     controller: str | None = spec(Optional(Text()), doc="'hsmm' or 'baseline'", default=None)
+    inputs: dict | None = spec(Optional(Mapping(Count())), doc=_INPUTS_DOC, default=None)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -157,6 +160,7 @@ class GripPlan(Message):
     width_error_m: float | None = spec(
         Optional(Real()), doc="deviation of the hand distance from the initial grip width [m]", default=None
     )
+    inputs: dict | None = spec(Optional(Mapping(Count())), doc=_INPUTS_DOC, default=None)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -173,6 +177,7 @@ class RobotCommand(Message):
     limited: bool | None = spec(
         Optional(Flag()), doc="a joint or velocity limit clipped the solution", default=None
     )
+    inputs: dict | None = spec(Optional(Mapping(Count())), doc=_INPUTS_DOC, default=None)
 
 
 @dataclass(frozen=True, kw_only=True)

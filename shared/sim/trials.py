@@ -4,7 +4,7 @@ A study drives the cell one trial at a time with ``event/trial_request``
 (:class:`~shared.contract.TrialRequest`: ``trial`` id, ``object``, ``controller``).
 The simulated cell starts its next handover with that object and names the
 controller and trial in ``event/handover_start``, so the chosen planner alone
-publishes (services/planning.py). With ``await_requests`` the cell starts nothing
+publishes (shared/stages/planning.py). With ``await_requests`` the cell starts nothing
 on its own: after each handover it holds until the next request. Without it a
 request, if one is pending, replaces the next object in turn.
 

@@ -1,7 +1,7 @@
 """``handover study run`` against the simulated cell: real processes over Zenoh on loopback.
 
 Both planners run in one cell; each trial's ``handover_start`` names the controller
-the plan chose, and only that one may steer (services/planning.py).
+the plan chose, and only that one may steer (shared/stages/planning.py).
 """
 
 from __future__ import annotations

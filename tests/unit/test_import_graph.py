@@ -114,7 +114,7 @@ def test_the_graph_sees_every_kind_of_import():
     assert "shared.contract" in graph["shared.bus.node"]  # module level
     assert "shared.bus" in graph["shared.runtime"]  # inside a function
     assert "services.launch" in graph["services.grip.__main__"]
-    assert "shared.grip.step" in graph["services.grip"]  # a service's run()
+    assert "shared.stages.grip" in graph["services.grip"]  # a service's run()
 
 
 def test_the_library_never_imports_the_services():
