@@ -41,7 +41,7 @@ from shared.contract.fields import (
     UnitQuaternion,
     Vector,
 )
-from shared.contract.messages import SCHEMA_VERSION, Message
+from shared.contract.messages import SCHEMA_VERSION, Message, TypedEvent
 from shared.contract.record import Nested, Optional, Record
 
 R = TypeVar("R", bound=Record)
@@ -156,5 +156,8 @@ def decode_typed(record: type[R], data: bytes) -> R | None:
     except (msgspec.DecodeError, msgspec.ValidationError):
         return None
     if issubclass(record, Message) and (struct.v != SCHEMA_VERSION):  # type: ignore[attr-defined]
+        return None
+    # _build skips __post_init__, so the kind a typed event's key implies is checked here
+    if issubclass(record, TypedEvent) and struct.kind != record.TOPIC.rsplit("/", 1)[1]:  # type: ignore[attr-defined]
         return None
     return _build(record, struct)
