@@ -92,11 +92,11 @@ services:
   viewer:
     <<: *service
     # The live 3-D view: http://127.0.0.1:${HANDOVER_VIEWER_PORT:-8080} on the host (docs/viewer.md).
-    # It logs in as the read-only observer: it watches the cell and publishes nothing.
+    # Its identity may publish only its own stats and liveliness: it watches the cell.
     command: ["run", "viewer", "--connect", "tcp/router:7447", "--cell", "${HANDOVER_CELL:-cell0}",
-              "--set", "bus.zenoh_config=zenoh/service.json5", "--credentials", "/run/secrets/observer",
+              "--set", "bus.zenoh_config=zenoh/service.json5", "--credentials", "/run/secrets/viewer",
               "--host", "0.0.0.0", "--port", "8080"]
-    secrets: [observer]
+    secrets: [viewer]
     ports:
       - "127.0.0.1:${HANDOVER_VIEWER_PORT:-8080}:8080"
 
@@ -112,4 +112,4 @@ secrets:
   grip: {file: "${HANDOVER_SECRETS:-./secrets}/grip.cred"}
   ik: {file: "${HANDOVER_SECRETS:-./secrets}/ik.cred"}
   recorder: {file: "${HANDOVER_SECRETS:-./secrets}/recorder.cred"}
-  observer: {file: "${HANDOVER_SECRETS:-./secrets}/observer.cred"}
+  viewer: {file: "${HANDOVER_SECRETS:-./secrets}/viewer.cred"}
