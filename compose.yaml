@@ -1,7 +1,7 @@
 # The whole handover cell from one locally built image (no container registry):
 #   make image          # once: base image, wheelhouse, `docker compose build`
 #   docker compose up   # or docker-compose up
-# router + sim + mocap + hsmm + grip + ik + recorder; handovers repeat until stopped.
+# router + sim + mocap + hsmm + grip + ik + recorder + viewer; handovers repeat until stopped.
 # The bus is secured: each service logs in with its own identity (compose secrets from
 # ./secrets, made by `make secrets`, which `make image` runs) and the router's access
 # control lets it publish only its own keys (docs/security.md). External tools connect
@@ -11,6 +11,7 @@
 #   HANDOVER_CELL  cell name (default cell0): keys are handover/<cell>/...
 #   HANDOVER_PORT  host port of the router, on 127.0.0.1 only (default 7447)
 #   HANDOVER_RUNS  host folder the recorder writes <cell>.mcap into (default ./runs)
+#   HANDOVER_VIEWER_PORT host port of the live 3-D view, on 127.0.0.1 only (default 8080)
 #   HANDOVER_IMAGE image name (default handover:latest)
 #   HANDOVER_SECRETS host folder of the credentials (default ./secrets)
 
@@ -88,6 +89,17 @@ services:
     volumes:
       - "${HANDOVER_RUNS:-./runs}:/app/runs"
 
+  viewer:
+    <<: *service
+    # The live 3-D view: http://127.0.0.1:${HANDOVER_VIEWER_PORT:-8080} on the host (docs/viewer.md).
+    # Its identity may publish only its own stats and liveliness: it watches the cell.
+    command: ["run", "viewer", "--connect", "tcp/router:7447", "--cell", "${HANDOVER_CELL:-cell0}",
+              "--set", "bus.zenoh_config=zenoh/service.json5", "--credentials", "/run/secrets/viewer",
+              "--host", "0.0.0.0", "--port", "8080"]
+    secrets: [viewer]
+    ports:
+      - "127.0.0.1:${HANDOVER_VIEWER_PORT:-8080}:8080"
+
 networks:
   cell: {}
 
@@ -100,3 +112,4 @@ secrets:
   grip: {file: "${HANDOVER_SECRETS:-./secrets}/grip.cred"}
   ik: {file: "${HANDOVER_SECRETS:-./secrets}/ik.cred"}
   recorder: {file: "${HANDOVER_SECRETS:-./secrets}/recorder.cred"}
+  viewer: {file: "${HANDOVER_SECRETS:-./secrets}/viewer.cred"}

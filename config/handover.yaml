@@ -124,3 +124,8 @@ franka:                  # the real-arm driver, `handover run franka` (docs/robo
   reconnect_max_s: 5.0   # up to this
   arm_tolerance_rad: 0.01  # at the holding posture within this before a handover starts
   receiver_touch_m: 0.06   # a mocap hand this close to the object's box holds it
+
+viewer:                  # the live 3-D web view (handover run viewer, docs/viewer.md)
+  host: 127.0.0.1        # this machine only; 0.0.0.0 serves the page to the network
+  port: 8080
+  update_hz: 25.0        # scene updates per second sent to the browsers

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import itertools
 import logging
 import os
 from pathlib import Path
@@ -24,6 +23,9 @@ from typing import Any
 
 HELP = "MuJoCo simulation of both arms, the object and the receiver: robot/command -> robot/state"
 LOG = logging.getLogger("handover.sim")
+# Drawing what is still queued at shutdown stops after this, so the file is finished
+# before a supervisor's patience ends (handover demo waits 30 s).
+VIDEO_CLOSE_S = 20.0
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -32,9 +34,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--video", type=Path, default=None, metavar="PATH",
-        help="render offscreen (MUJOCO_GL, default egl): PATH.gif, or a folder of PNG frames",
+        help="render offscreen (MUJOCO_GL, default egl), 640x480 from the overview camera, with the "
+             "receiver drawn as a person: PATH.mp4, PATH.gif or a folder of PNG frames",
     )
-    parser.add_argument("--video-fps", type=float, default=10.0, help="frames per second of --video")
+    parser.add_argument("--video-fps", type=float, default=20.0, help="frames per second of --video")
+    parser.add_argument(
+        "--await-trials", action="store_true",
+        help="start a handover only on event/trial_request (a study drives the cell; shared/sim/trials.py)",
+    )
 
 
 def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
@@ -42,12 +49,15 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
         os.environ.setdefault("MUJOCO_GL", "egl")  # read by MuJoCo at import, below
     from services.sim.adapter import state_message
     from shared.config import section
-    from shared.contract import HandoverEnd, HandoverStart, HandoverStartDetail, ReceiverHands, RobotCommand, RobotState
+    from shared.contract import (
+        HandoverEnd, HandoverStart, HandoverStartDetail, ReceiverHands, RobotCommand, RobotState, TrialRequest,
+    )
     from shared.episode import EpisodeGate
     from shared.robot import MountConfig
     from shared.runtime import ControlConfig, Ticker, service_node
     from shared.sim import SimConfig, Simulator
     from shared.sim.episode import EpisodeConfig, EpisodeMonitor
+    from shared.sim.trials import TrialRequests
 
     mount = dataclasses.replace(section(tree, "robot", MountConfig), collision="mesh")
     period_s = section(tree, "control", ControlConfig).period_s
@@ -55,12 +65,14 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
     episode = section(tree, "episode", EpisodeConfig)
     if args.objects:
         episode = dataclasses.replace(episode, objects=tuple(args.objects.split(",")))
-    objects = itertools.cycle(episode.objects)
-    video = None
+    trials = TrialRequests(episode.objects, await_requests=args.await_trials)
+    video = figure = None
     if args.video is not None:
-        from shared.sim.render import FrameRecorder
+        from services.sim.figure import FigureTracker
+        from shared.sim.video import BackgroundVideo
 
-        video = FrameRecorder(simulator, args.video, width=480, height=360, fps=args.video_fps)
+        video = BackgroundVideo(simulator, args.video, fps=args.video_fps)
+        figure = FigureTracker()
     ticks_per_frame = max(1, round(1.0 / (args.video_fps * period_s)))
     tick = 0
     with service_node("sim", tree) as node:
@@ -69,14 +81,18 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
         publish_state = node.publisher(RobotState)
         announce_start = node.publisher(HandoverStart)
         announce_end = node.publisher(HandoverEnd)
+        node.subscribe(TrialRequest)
 
-        def start(index: int) -> EpisodeMonitor:
-            name = next(objects)
+        def start(index: int) -> EpisodeMonitor | None:
+            if (trial := trials.next_trial()) is None:
+                return None  # holding until a study requests the next trial
+            name = trial.object_name
             state = simulator.reset(name)
             depth_m, width_m, height_m = simulator.obj.size_m
             gate.start(announce_start.put(HandoverStart(detail=HandoverStartDetail(
                 index=index, object=name, grip_width_m=simulator.obj.grip_width_m,
                 shape=simulator.obj.shape.value, depth_m=depth_m, width_m=width_m, height_m=height_m,
+                controller=trial.controller, trial=trial.trial,
             ))))
             LOG.info("handover %d: %s", index, name)
             return EpisodeMonitor(episode, index=index, object_name=name, start=state)
@@ -90,17 +106,24 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
                 match message:
                     case RobotCommand(q=q, gripper=gripper):
                         simulator.apply_command(q, gripper)
-                    case ReceiverHands(left=left, right=right):
+                    case ReceiverHands(left=left, right=right) as frame:
+                        if figure is not None:
+                            figure.update(frame)
                         # A person who has taken the object keeps it, whatever phase the
                         # source reports: only the robot's release can drop it.
                         simulator.set_receiver_hands(left, right, grasping=True)
+                    case TrialRequest(detail=detail):
+                        if (problem := trials.request(detail)) is not None:
+                            node.report_invalid("trial_request", problem)
             state = simulator.step(period_s)
             publish_state.put(state_message(state))
             if video is not None and tick % ticks_per_frame == 0:
-                video.capture()
+                video.capture(figure.segments())
             tick += 1
-            report = monitor.update(state)
-            if report is not None:
+            report = None if monitor is None else monitor.update(state)
+            if monitor is None:
+                monitor = start(index)
+            elif report is not None:
                 announce_end.put(HandoverEnd(detail=report.detail()))
                 LOG.info("handover %d %s after %.1f s", report.index, report.outcome, report.duration_s)
                 index += 1
@@ -108,6 +131,6 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
             if ticker.advance():
                 node.counters.add("overruns")
     if video is not None:
-        video.close()
+        video.close(timeout_s=VIDEO_CLOSE_S)
         LOG.info("wrote %d video frames to %s", video.frames, args.video)
     return 0

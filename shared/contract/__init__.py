@@ -3,6 +3,7 @@
 from shared.contract.codec import decode, decode_for_key, encode
 from shared.contract.keys import alive_key, check_name, message_type_for_key, topic_key
 from shared.contract.messages import (
+    CONTROLLERS,
     GRIPPER_MAX_OPENING_M,
     MESSAGE_TYPES,
     PHASES,
@@ -28,9 +29,12 @@ from shared.contract.messages import (
     RobotCommand,
     RobotState,
     ServiceStats,
+    TrialRequest,
+    TrialRequestDetail,
 )
 
 __all__ = [
+    "CONTROLLERS",
     "GRIPPER_MAX_OPENING_M",
     "MESSAGE_TYPES",
     "PHASES",
@@ -56,6 +60,8 @@ __all__ = [
     "RobotCommand",
     "RobotState",
     "ServiceStats",
+    "TrialRequest",
+    "TrialRequestDetail",
     "alive_key",
     "check_name",
     "decode",

@@ -32,6 +32,7 @@ SCHEMA_VERSION = 1
 ARM_JOINTS = 7
 ROBOT_JOINTS = 2 * ARM_JOINTS
 PHASES = ("reach", "transfer", "retreat")
+CONTROLLERS = ("hsmm", "baseline")  # the planners a handover_start may name, and HandsPlan.controller
 GRIPPER_MAX_OPENING_M = 0.08
 
 _POSITION = Vector(3, Real(-100.0, 100.0))
@@ -110,6 +111,10 @@ class ReceiverHands(Message):
     )
     height_m: float | None = spec(
         Optional(Real(0.5, 2.5)), doc="receiver's stature, when the source knows it [m]", default=None
+    )
+    stand: tuple[float, ...] | None = spec(
+        Optional(Vector(2, Real(-100.0, 100.0))),
+        doc="floor point (x, y) under the receiver's shoulder line, when the source knows it [m]", default=None,
     )
 
 
@@ -206,6 +211,20 @@ class HandoverStartDetail(Record):
     depth_m: float = spec(Real(0.0, 10.0), doc="extent along x, toward the receiver [m]")
     width_m: float = spec(Real(0.0, 10.0), doc="extent along y, between the robot's hands [m]")
     height_m: float = spec(Real(0.0, 10.0), doc="extent along z [m]")
+    controller: str | None = spec(
+        Optional(Text()), doc="the one planner that publishes for this handover ('hsmm' or 'baseline'); "
+        "absent: every running planner", default=None)
+    trial: str | None = spec(Optional(Text()), doc="the study trial this handover runs, when one was requested",
+                             default=None)
+
+
+@dataclass(frozen=True, kw_only=True)
+class TrialRequestDetail(Record):
+    """The handover a study asks the cell to run next (docs/study.md)."""
+
+    trial: str = spec(Text(), doc="trial id, e.g. 'P01-3'")
+    object: str = spec(Text(), doc="catalogue name of the object to hand over")
+    controller: str = spec(Text(), doc="the planner to steer it: 'hsmm' or 'baseline'")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -320,6 +339,16 @@ class FrankaFault(TypedEvent):
 
 
 @dataclass(frozen=True, kw_only=True)
+class TrialRequest(TypedEvent):
+    """``event/trial_request``: a study asks for its next trial (``handover study run``)."""
+
+    TOPIC: ClassVar[str] = "event/trial_request"
+
+    kind: str = spec(Text(), doc="always 'trial_request'", default="trial_request")
+    detail: TrialRequestDetail = spec(Nested(TrialRequestDetail), doc="the trial, its object and controller")
+
+
+@dataclass(frozen=True, kw_only=True)
 class ServiceStats(Message):
     """Per-service counters, published once a second (key ``stats/<service>``)."""
 
@@ -341,5 +370,6 @@ MESSAGE_TYPES: tuple[type[Message], ...] = (
     FrankaStream,
     FrankaConnection,
     FrankaFault,
+    TrialRequest,
     ServiceStats,
 )

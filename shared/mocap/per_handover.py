@@ -10,6 +10,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from shared.contract import HandoverStart
+from shared.mocap.figure import Stance
 from shared.mocap.receiver import ReactiveReceiver
 from shared.mocap.receiver_params import ReceiverParams
 from shared.mocap.source import MocapFrame, MocapSource, ObjectObservation
@@ -31,6 +32,9 @@ class ReceiverPerHandover(MocapSource):
         self.receiver.close()
         self._index += 1
         self.receiver = ReactiveReceiver(self._params_for(self._index))
+
+    def stance(self) -> Stance:
+        return self.receiver.stance()
 
     def close(self) -> None:
         self.receiver.close()

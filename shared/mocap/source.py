@@ -14,12 +14,16 @@ import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from types import TracebackType
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from shared.contract import HandoverStart
 from shared.errors import ContractError
+
+if TYPE_CHECKING:
+    from shared.mocap.figure import Stance
 
 
 class Phase(enum.StrEnum):
@@ -126,6 +130,10 @@ class MocapSource(ABC):
     def counts(self) -> dict[str, int]:
         """The source's own counters for the service's stats, by full name; none by default."""
         return {}
+
+    def stance(self) -> Stance | None:
+        """Who is tracked (stature, where they stand), when the source knows; for drawing."""
+        return None
 
     def close(self) -> None:
         """Release resources (sockets); the default source holds none."""

@@ -36,6 +36,11 @@ class PlanningStage(Stage):
 
     The planner restarts on every handover start, with the limits the library builds
     for the announced object; frames before the first state of a handover produce nothing.
+
+    Both planners may run in one cell: a handover start that names a ``controller``
+    lets only that planner publish for the handover (the other keeps stepping, so
+    either can take the next one, and counts ``standby``); without the field every
+    running planner publishes.
     """
 
     INPUTS = (ReceiverHands, RobotState)
@@ -49,11 +54,13 @@ class PlanningStage(Stage):
         self._base_limits = planner.limits
         self._state: RobotState | None = None
         self._contact_x_m: float | None = None
+        self._active = True
 
     def restart(self, start: HandoverStart) -> None:
         limits, self._contact_x_m = handover_limits(self._base_limits, start, self._config)
         self.planner.reset(limits)
         self._state = None
+        self._active = start.detail.controller in (None, self.controller)
 
     def receive(self, message: Message) -> HandsPlan | None:
         if isinstance(message, RobotState):
@@ -79,6 +86,9 @@ class PlanningStage(Stage):
         )
         if not (np.all(np.isfinite(output.left)) and np.all(np.isfinite(output.right))):
             self.count("no_prediction")
+            return None
+        if not self._active:
+            self.count("standby")
             return None
         phase = np.clip(output.phase, 0.0, 1.0)
         return HandsPlan(
