@@ -46,7 +46,8 @@ def test_each_identity_publishes_only_contract_keys_and_ik_alone_commands_the_ro
     commanders = {user for user, keys in publishes.items() if "handover/*/robot/command" in keys}
     assert commanders == {"ik"}
     assert "observer" not in publishes and "recorder" in publishes
-    assert not any("handover/*/robot/state" in keys for user, keys in publishes.items() if user != "sim")
+    # the robot's state comes from the simulator or the driver of real arms in its place, nobody else
+    assert {user for user, keys in publishes.items() if "handover/*/robot/state" in keys} == {"sim", "franka"}
 
 
 def test_secrets_are_made_once_kept_and_rotated_on_request(tmp_path):
