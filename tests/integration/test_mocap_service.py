@@ -9,7 +9,9 @@ import threading
 import numpy as np
 import pytest
 
+from shared.config import load_config, section
 from shared.data import SynthConfig, write_synthetic_dataset
+from shared.runtime import ControlConfig
 from tests.conftest import free_port
 from tests.unit.test_mocap_natnet_client import FakeMotive, frame_packet
 
@@ -26,7 +28,8 @@ def test_synthetic_receiver_streams_at_the_control_rate(cell):
     cell.service("mocap", "--receiver-height", "1.6")
     frames = _echo(cell, 40)
     stamps = np.array([f["stamp"] for f in frames])
-    assert np.median(np.diff(stamps)) == pytest.approx(0.02, abs=0.005)
+    period_s = section(load_config(None), "control", ControlConfig).period_s  # 1/120 s by default
+    assert np.median(np.diff(stamps)) == pytest.approx(period_s, rel=0.25)
     assert all(f["phase"] in ("idle", "reach", "transfer", "retreat") for f in frames)
     assert all(f["left"][1] < f["right"][1] for f in frames), "facing the robot, the left hand is at -y"
 
@@ -35,7 +38,7 @@ def test_replay_source_plays_a_take_in_the_dataset_layout(cell, tmp_path):
     report = write_synthetic_dataset(tmp_path, pairs=1, seed=5, config=SynthConfig(objects=("dishes",)))
     take = next(p for p in report.files if "double" in p.name)
     cell.service("mocap", "--demo", str(take))
-    frames = _echo(cell, 100)  # 2 s of a take
+    frames = _echo(cell, 240)  # 2 s of a take
     lefts = np.array([f["left"] for f in frames])
     assert np.ptp(lefts[:, 0]) > 0.005, "the receiver moves"
     assert {f["phase"] for f in frames} <= {"reach", "transfer", "retreat", None}

@@ -125,6 +125,8 @@ def test_only_the_cells_identities_publish_and_the_robot_obeys_no_one_else(tmp_p
         for name in ("mocap", "hsmm", "grip", "ik"):
             cell.start(name)
         wait_for(lambda: len(monitor.trace.of(RobotCommand)) > 30, 90, "commands from ik")
+        # stats come once a second: wait for every identity's, not a number of 120 Hz commands
+        wait_for(lambda: {"sim", "ik", "grip", "hsmm", "mocap"} <= set(monitor.trace.stats), 30, "every identity's stats")
         # The observer's own identity, from a session of its own (a session delivers its own
         # puts to its own subscribers without the router), declares a publisher: still nothing.
         second = _session(cell.endpoint, read_credentials(secrets / "observer.cred"))
