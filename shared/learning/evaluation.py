@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 from shared.data.dataset import load_dataset
 from shared.data.demonstration import Demonstration, resample
 from shared.errors import DatasetError
+from shared.learning.features import mid_transfer_index
 from shared.learning.metrics import arrival_time_s, dtw_m, mean_squared_jerk, rmse_m
 from shared.learning.model import TrainedModel, load_model
 from shared.planning import BaselinePlanner, HsmmPlanner, Planner, PlannerInput
@@ -49,13 +50,9 @@ def rollout(planner: Planner, demo: Demonstration) -> Rollout:
     return Rollout(np.array(positions), np.array(phases))
 
 
-def _mid_transfer_index(demo: Demonstration) -> int:
-    idx = np.flatnonzero(demo.phase == 1)
-    return int(idx[len(idx) // 2])
-
-
 def transfer_point(demo: Demonstration) -> NDArray[np.float64]:
-    i = _mid_transfer_index(demo)
+    """The human giver's hand centre at the middle transfer frame."""
+    i = mid_transfer_index(demo)
     return 0.5 * (demo.giver_left[i] + demo.giver_right[i])
 
 
@@ -69,7 +66,7 @@ def _controller_metrics(pos: NDArray[np.float64], demo: Demonstration) -> dict[s
     t_pred = arrival_time_s(centre, point, demo.rate_hz, ARRIVAL_TOLERANCE_M)
     return {"rmse_m": rmse_m(pos, human), "dtw_m": dtw_m(pos, human),
             "arrival_error_s": abs(t_pred - t_human), "jerk_m2ps6": mean_squared_jerk(pos, demo.rate_hz),
-            "transfer_height_error_m": abs(float(centre[_mid_transfer_index(demo), 2] - point[2]))}
+            "transfer_height_error_m": abs(float(centre[mid_transfer_index(demo), 2] - point[2]))}
 
 
 def _aggregate(rows: list[dict[str, float]]) -> dict[str, float]:

@@ -100,10 +100,16 @@ def distances(giver_mid: NDArray[np.float64], receiver_mid: NDArray[np.float64],
     return np.sqrt(np.square(gaps).sum(axis=-1))  # what np.linalg.norm computes, at a third of its per-call cost
 
 
+def mid_transfer_index(demo: Demonstration) -> int:
+    """The middle frame of the demonstration's transfer phase: where giver and receiver
+    both hold the object, the reference of the distances, the offset and the evaluation."""
+    idx = np.flatnonzero(demo.phase == 1)
+    return int(idx[len(idx) // 2])
+
+
 def mid_transfer_distances(demo: Demonstration) -> NDArray[np.float64]:
     """The three distances at the middle frame of the demonstration's transfer phase."""
-    idx = np.flatnonzero(demo.phase == 1)
-    i = int(idx[len(idx) // 2])
+    i = mid_transfer_index(demo)
     g = 0.5 * (demo.giver_left[i] + demo.giver_right[i])
     r = 0.5 * (demo.receiver_left[i] + demo.receiver_right[i])
     return distances(g, r, demo.object[i])
@@ -118,8 +124,7 @@ def facing_receiver_hands(receiver_left: NDArray[np.float64], receiver_right: ND
 def transfer_offset(demo: Demonstration) -> NDArray[np.float64]:
     """(6,) facing receiver hands minus giver hands (left xyz, right xyz) at the middle
     transfer frame: where the object holds the giver's hands relative to the receiver's."""
-    idx = np.flatnonzero(demo.phase == 1)
-    i = int(idx[len(idx) // 2])
+    i = mid_transfer_index(demo)
     giver = np.concatenate([demo.giver_left[i], demo.giver_right[i]])
     return facing_receiver_hands(demo.receiver_left[i], demo.receiver_right[i]) - giver
 

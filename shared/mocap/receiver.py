@@ -33,7 +33,7 @@ from shared.errors import ContractError
 from shared.mocap.min_jerk import MinJerkTracker
 from shared.mocap.figure import Stance
 from shared.mocap.receiver_body import ReceiverBody
-from shared.mocap.receiver_params import ReceiverParams
+from shared.mocap.receiver_params import GraspPoints, ReceiverParams
 from shared.mocap.source import MocapFrame, MocapSource, ObjectObservation, Phase
 
 MIN_MOTION_S = 0.4  # shortest reach/retreat; faster looks robotic
@@ -53,6 +53,12 @@ class ReceiverStatus:
     reachable: bool  # both grasp points within reach (after leaning)
     holding: bool  # hands are on the grasp points in TRANSFER
     lean_rad: float  # forward trunk pitch used for the current targets
+
+
+def grasp_points(grasp: GraspPoints, scene: ObjectObservation) -> NDArray[np.float64]:
+    """(2, 3) where the (left, right) hands take the object that ``scene`` shows [m]."""
+    offsets = grasp.offsets_m(scene.half_width_m, scene.half_depth_m, rounded=scene.rounded)
+    return np.stack([scene.position + offsets[0], scene.position + offsets[1]])
 
 
 class ReactiveReceiver(MocapSource):
@@ -117,8 +123,7 @@ class ReactiveReceiver(MocapSource):
         scene = scene or ObjectObservation(
             position=np.array(self.params.default_object_m), half_width_m=self.params.default_half_width_m
         )
-        offsets = self.params.grasp.offsets_m(scene.half_width_m, scene.half_depth_m, rounded=scene.rounded)
-        grasp = np.stack([scene.position + offsets[0], scene.position + offsets[1]])
+        grasp = grasp_points(self.params.grasp, scene)
         dragging = self._dragging(grasp)
         gripping = dragging if scene.attached is None else scene.attached
         self._transition(now_s, scene, grasp, self._reach_goal(grasp), gripping)
@@ -142,8 +147,7 @@ class ReactiveReceiver(MocapSource):
         self._enter(Phase.REACH, now_s)
         self._via_done = True
         self._last_positions = np.array(hands, dtype=float)
-        offsets = self.params.grasp.offsets_m(scene.half_width_m, scene.half_depth_m, rounded=scene.rounded)
-        grasp = np.stack([scene.position + offsets[0], scene.position + offsets[1]])
+        grasp = grasp_points(self.params.grasp, scene)
         self._last_grasp = grasp
         goal = self._reach_goal(grasp)
         self._plan(now_s, goal, self._reach_duration(goal))

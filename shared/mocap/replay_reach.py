@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from shared.contract import HandoverStart
-from shared.mocap.receiver import ReactiveReceiver
+from shared.mocap.receiver import ReactiveReceiver, grasp_points
 from shared.mocap.receiver_body import REST_HEIGHT_RATIO
 from shared.mocap.receiver_params import ReceiverParams
 from shared.mocap.replay import DemonstrationLike, DemonstrationReplay
@@ -85,10 +85,8 @@ class ReplayThenReceiver(MocapSource):
             return False
         if frame.phase is Phase.TRANSFER:
             return True
-        offsets = self._params.grasp.offsets_m(scene.half_width_m, scene.half_depth_m, rounded=scene.rounded)
-        gaps = (np.linalg.norm(frame.left - (scene.position + offsets[0])),
-                np.linalg.norm(frame.right - (scene.position + offsets[1])))
-        return max(gaps) <= self._handoff_distance_m
+        gaps = np.linalg.norm(np.stack([frame.left, frame.right]) - grasp_points(self._params.grasp, scene), axis=1)
+        return float(gaps.max()) <= self._handoff_distance_m
 
     def _hand_off(self, now_s: float, last: MocapFrame, frame: MocapFrame | None, scene: ObjectObservation) -> None:
         """The reactive receiver continues from the replayed hands (velocity from the last two frames)."""
