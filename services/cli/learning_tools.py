@@ -34,6 +34,8 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
     train.add_argument("--dataset", type=Path, required=True, help="folder of Pab_Pcd/OptiTrack_Global_Frame/*.csv")
     train.add_argument("--out", type=Path, required=True, help="model file (.npz); the card goes next to it (.json)")
     train.add_argument("--pairs", default=None, help="comma-separated pairs to train on (default: the largest pair)")
+    train.add_argument("--substates", type=_positive_int, default=None,
+                       help="HSMM states per labelled phase (default 4: the reach's bell-shaped speed needs several)")
     train.add_argument("--json", action="store_true", help="one JSON object on stdout")
     train.set_defaults(handler=train_command)
 
@@ -87,7 +89,8 @@ def synth_command(args: argparse.Namespace) -> int:
 def train_command(args: argparse.Namespace) -> int:
     from shared.learning.training import TrainConfig, train
 
-    config = TrainConfig(train_pairs=tuple(args.pairs.split(",")) if args.pairs else None)
+    config = TrainConfig(train_pairs=tuple(args.pairs.split(",")) if args.pairs else None,
+                         **({} if args.substates is None else {"substates_per_phase": args.substates}))
     progress = _Progress("train")
     try:
         report = train(args.dataset, args.out, config, progress=lambda stage, value: progress.fraction(stage, value))

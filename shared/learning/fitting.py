@@ -88,6 +88,23 @@ def fit_supervised(sequences: Sequence[NDArray[np.float64]], labels: Sequence[ND
                       means, covs, dur_mean, dur_std)
 
 
+def split_phases(labels: NDArray[np.int64], per_phase: int) -> NDArray[np.int64]:
+    """Sub-state labels: each run of phase ``p`` cut into ``per_phase`` equal spans in time,
+    labelled ``p * per_phase`` .. ``p * per_phase + per_phase - 1``.
+
+    Why: GMR gives one affine map per state, and covariance shrinkage makes it nearly the
+    state's mean velocity, so a single reach state moves at the reach's *mean* speed all the
+    way. A person's reach is bell-shaped, starting slow and peaking mid-way; two spans per
+    phase let the model learn that shape (docs/learning.md has the numbers)."""
+    if per_phase < 1:
+        raise ModelError(f"per_phase must be >= 1, got {per_phase}")
+    out = np.empty_like(labels)
+    for a, b in _label_runs(labels):
+        span = np.minimum((np.arange(b - a) * per_phase) // (b - a), per_phase - 1)
+        out[a:b] = int(labels[a]) * per_phase + span
+    return out
+
+
 def _label_runs(labels: NDArray[np.int64]) -> list[tuple[int, int]]:
     """[start, stop) runs of equal labels."""
     change = np.flatnonzero(np.diff(labels)) + 1

@@ -16,10 +16,21 @@ from shared.learning.features import OUTPUT_DIM, FeatureLayout, Normaliser
 from shared.learning.hsmm import HsmmParams
 
 MODEL_FORMAT = "handover-hsmm"
-MODEL_VERSION = 2
-"""2: adds ``transfer_offset_m`` (the transfer coupling); a version-1 model must be retrained."""
-STATE_NAMES = ("reach", "transfer", "retreat")
+MODEL_VERSION = 3
+"""2: adds ``transfer_offset_m`` (the transfer coupling); 3: adds ``phase_of_state`` (sub-states
+per phase). An older model must be retrained."""
+PHASE_NAMES = ("reach", "transfer", "retreat")
+"""The labelled phases, in label order; the planners report one probability per phase."""
 _ARRAYS = ("init", "transition", "means", "covs", "duration_mean_s", "duration_std_s")
+
+
+def state_names(phase_of_state: NDArray[np.int64]) -> tuple[str, ...]:
+    """``reach``, ``transfer``, ... for one state per phase, else ``reach.1``, ``reach.2``, ..."""
+    phases = [int(p) for p in phase_of_state]
+    if len(set(phases)) == len(phases):
+        return tuple(PHASE_NAMES[p] for p in phases)
+    rank = [phases[:i + 1].count(p) for i, p in enumerate(phases)]
+    return tuple(f"{PHASE_NAMES[p]}.{r}" for p, r in zip(phases, rank))
 
 
 @dataclass(frozen=True)
@@ -36,6 +47,10 @@ class TrainedModel:
     """(6,) mean over training of (receiver hand facing each giver hand - giver hand) at the
     middle transfer frame: left then right giver hand. Where the giver's hands sit relative
     to the receiver's while both hold the object; the planner's transfer coupling aims there."""
+    phase_of_state: NDArray[np.int64] = field(default_factory=lambda: np.arange(len(PHASE_NAMES)))
+    """(K,) the labelled phase each HSMM state belongs to. A phase may own several states in
+    sequence (its sub-states: the start and the end of a reach move differently); the phase
+    probability is the sum of its states' (:meth:`phase_probabilities`)."""
     card: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -47,6 +62,17 @@ class TrainedModel:
             raise ModelError("dist_ref_m must have 3 values and rate_hz be positive")
         if np.shape(self.transfer_offset_m) != (6,) or not np.all(np.isfinite(self.transfer_offset_m)):
             raise ModelError("transfer_offset_m must have 6 finite values (left xyz, right xyz)")
+        owners = np.asarray(self.phase_of_state)
+        if (owners.shape != (self.hsmm.n_states,) or not np.issubdtype(owners.dtype, np.integer)
+                or set(owners.tolist()) != set(range(len(PHASE_NAMES)))):
+            raise ModelError(f"phase_of_state must give each of the {self.hsmm.n_states} states one of the phases "
+                             f"0..{len(PHASE_NAMES) - 1} and leave none without a state, got {owners.tolist()}")
+        object.__setattr__(self, "_phase_sum", np.eye(len(PHASE_NAMES))[owners].T)
+
+    def phase_probabilities(self, state_probabilities: NDArray[np.float64]) -> NDArray[np.float64]:
+        """(..., 3) phase probabilities from (..., K) state probabilities."""
+        phase_sum: NDArray[np.float64] = self._phase_sum  # type: ignore[attr-defined]
+        return np.asarray(state_probabilities) @ phase_sum.T
 
     @property
     def input_dims(self) -> NDArray[np.int64]:
@@ -66,7 +92,8 @@ def save_model(model: TrainedModel, path: str | Path) -> Path:
     arrays = {name: getattr(model.hsmm, name) for name in _ARRAYS}
     with path.open("wb") as fh:
         np.savez(fh, **arrays, norm_mean=model.normaliser.mean, norm_std=model.normaliser.std,
-                 dist_ref_m=model.dist_ref_m, transfer_offset_m=model.transfer_offset_m, meta_json=np.array(json.dumps(meta)))
+                 dist_ref_m=model.dist_ref_m, transfer_offset_m=model.transfer_offset_m,
+                 phase_of_state=model.phase_of_state, meta_json=np.array(json.dumps(meta)))
     return path
 
 
@@ -91,13 +118,15 @@ def load_model(path: str | Path) -> TrainedModel:
     if meta.get("format") != MODEL_FORMAT or meta.get("version") != MODEL_VERSION:
         raise ModelError(f"{path}: format {meta.get('format')!r} v{meta.get('version')!r} is not "
                          f"{MODEL_FORMAT!r} v{MODEL_VERSION}; retrain it with `handover train`")
-    if "transfer_offset_m" not in data:
-        raise ModelError(f"{path}: missing arrays ['transfer_offset_m']")
+    missing = [k for k in ("transfer_offset_m", "phase_of_state") if k not in data]
+    if missing:
+        raise ModelError(f"{path}: missing arrays {missing}")
     try:
         layout_meta = meta["layout"]
         layout = FeatureLayout(tuple(layout_meta["inputs"]), float(layout_meta["velocity_window_s"]))
         hsmm = HsmmParams(*(data[k] for k in _ARRAYS))
         return TrainedModel(hsmm, layout, Normaliser(data["norm_mean"], data["norm_std"]), data["dist_ref_m"],
-                            float(meta["rate_hz"]), data["transfer_offset_m"], meta.get("card", {}))
+                            float(meta["rate_hz"]), data["transfer_offset_m"], data["phase_of_state"],
+                            meta.get("card", {}))
     except (KeyError, TypeError, ValueError) as exc:
         raise ModelError(f"{path}: incompatible model ({exc})") from exc

@@ -11,7 +11,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from numpy.typing import NDArray  # noqa: E402
 
-from shared.learning.model import STATE_NAMES  # noqa: E402
+from shared.learning.model import PHASE_NAMES  # noqa: E402
 
 
 def plot_run(path: Path, title: str, time_s: NDArray[np.float64], human: NDArray[np.float64],
@@ -28,7 +28,7 @@ def plot_run(path: Path, title: str, time_s: NDArray[np.float64], human: NDArray
     axes[0].legend(ncol=3, fontsize=7)
     axes[0].set_title(title)
     for k in range(phase_prob.shape[1]):
-        axes[3].plot(time_s, phase_prob[:, k], label=STATE_NAMES[k] if k < len(STATE_NAMES) else f"state {k}")
+        axes[3].plot(time_s, phase_prob[:, k], label=PHASE_NAMES[k])
     axes[3].plot(time_s, labels / 2.0, "k:", label="label (0/0.5/1)")
     axes[3].set_ylabel("phase prob.")
     axes[3].set_xlabel("time [s]")

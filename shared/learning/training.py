@@ -23,10 +23,10 @@ from shared.learning.features import (
     output_features,
     transfer_offset,
 )
-from shared.learning.fitting import FitOptions, fit_em, fit_supervised
+from shared.learning.fitting import FitOptions, fit_em, fit_supervised, split_phases
 from shared.learning.likeness import HumanReference
 from shared.learning.forward import forward
-from shared.learning.model import STATE_NAMES, TrainedModel, save_model
+from shared.learning.model import PHASE_NAMES, TrainedModel, save_model, state_names
 
 TrainProgress = Callable[[str, float], None]
 """Called as ``progress(stage, fraction_done)``."""
@@ -34,18 +34,20 @@ TrainProgress = Callable[[str, float], None]
 
 @dataclass(frozen=True)
 class TrainConfig:
-    """Everything that shapes a model; recorded in its card."""
+    """Everything that shapes a model; recorded in its card. The HSMM has
+    ``substates_per_phase`` states per labelled phase (``fit.n_states`` is set from it)."""
 
     rate_hz: float = 30.0
     layout: FeatureLayout = field(default_factory=FeatureLayout)
     fit: FitOptions = field(default_factory=FitOptions)
+    substates_per_phase: int = 4
     em_iterations: int = 0
     train_pairs: tuple[str, ...] | None = None
     load: LoadOptions = field(default_factory=LoadOptions)
 
     def __post_init__(self) -> None:
-        if not self.rate_hz > 0 or self.em_iterations < 0:
-            raise ValueError("rate_hz must be > 0 and em_iterations >= 0")
+        if not self.rate_hz > 0 or self.em_iterations < 0 or self.substates_per_phase < 1:
+            raise ValueError("rate_hz must be > 0, em_iterations >= 0 and substates_per_phase >= 1")
 
 
 @dataclass(frozen=True)
@@ -83,17 +85,21 @@ def fit_model(demos: list[Demonstration], config: TrainConfig) -> tuple[TrainedM
     normaliser = Normaliser.fit(np.concatenate(joint))
     sequences = [normaliser.apply(j) for j in joint]
     labels = [d.phase for d in at_rate]
-    hsmm = fit_supervised(sequences, labels, config.rate_hz, config.fit)
+    per_phase = config.substates_per_phase
+    fit = dataclasses.replace(config.fit, n_states=len(PHASE_NAMES) * per_phase)
+    hsmm = fit_supervised(sequences, [split_phases(lab, per_phase) for lab in labels], config.rate_hz, fit)
     em_history: list[float] = []
     if config.em_iterations:
-        hsmm, em_history = fit_em(hsmm, sequences, config.rate_hz, config.em_iterations, config.fit)
+        hsmm, em_history = fit_em(hsmm, sequences, config.rate_hz, config.em_iterations, fit)
     offset_m = np.mean([transfer_offset(d) for d in at_rate], axis=0)
-    model = TrainedModel(hsmm, config.layout, normaliser, dist_ref_m, config.rate_hz, offset_m)
+    model = TrainedModel(hsmm, config.layout, normaliser, dist_ref_m, config.rate_hz, offset_m,
+                         np.repeat(np.arange(len(PHASE_NAMES)), per_phase))
     marginal = hsmm.marginal(model.input_dims)
     table_joint, table_in = hsmm.duration_table(config.rate_hz), marginal.duration_table(config.rate_hz)
     ll = sum(forward(hsmm, hsmm.log_emission(s), table_joint).log_likelihood for s in sequences)
-    hits = sum(int(np.sum(forward(marginal, marginal.log_emission(s[:, model.input_dims]), table_in)
-                          .state_probabilities.argmax(axis=1) == lab)) for s, lab in zip(sequences, labels))
+    hits = sum(int(np.sum(model.phase_probabilities(forward(marginal, marginal.log_emission(s[:, model.input_dims]),
+                                                            table_in).state_probabilities).argmax(axis=1) == lab))
+               for s, lab in zip(sequences, labels))
     n_frames = sum(len(s) for s in sequences)
     return model, {"log_likelihood": ll, "log_likelihood_per_frame": ll / n_frames,
                    "train_phase_accuracy": hits / n_frames, "frames": n_frames, "em_log_likelihood": em_history}
@@ -134,11 +140,11 @@ def _card(model: TrainedModel, cfg: TrainConfig, dataset_dir: str | Path, used: 
           train_pairs: tuple[str, ...], held_out: tuple[str, ...], summary: LoadSummary,
           diag: dict[str, Any], elapsed_s: float) -> dict[str, Any]:
     hsmm = model.hsmm
-    names = STATE_NAMES if hsmm.n_states == len(STATE_NAMES) else tuple(f"state{i}" for i in range(hsmm.n_states))
     return {
         "model": "explicit-duration HSMM + GMR, giver hand velocities from receiver features",
         "rate_hz": cfg.rate_hz,
-        "states": list(names),
+        "states": list(state_names(model.phase_of_state)),
+        "substates_per_phase": cfg.substates_per_phase,
         "features": {**model.layout.to_dict(),
                      "input_blocks": {"receiver_pos": "receiver L/R hand position (m)",
                                       "receiver_vel": "receiver L/R hand velocity, causal Savitzky-Golay (m/s)",

@@ -14,7 +14,7 @@ from shared.planning.limits import PlanLimits
 
 
 TRANSFER = 1
-"""Index of the transfer state in the phase probabilities (reach, transfer, retreat)."""
+"""Index of the transfer phase in the phase probabilities (reach, transfer, retreat)."""
 
 
 class HsmmPlanner(IntegratingPlanner):
@@ -47,7 +47,7 @@ class HsmmPlanner(IntegratingPlanner):
         self._features = OnlineFeatures(model.layout, rate, model.dist_ref_m)
         self._forward = OnlineForward(model.hsmm.marginal(model.input_dims), rate)
         self._gmr = GmrRegressor.from_joint(model.hsmm.means, model.hsmm.covs, model.input_dims, model.output_dims)
-        super().__init__(rate, model.hsmm.init, limits)
+        super().__init__(rate, model.phase_probabilities(model.hsmm.init), limits)
 
     def reset(self, limits: PlanLimits | None = None) -> None:
         super().reset(limits)
@@ -64,9 +64,10 @@ class HsmmPlanner(IntegratingPlanner):
         z = self.model.normaliser.apply(x, self.model.input_dims)
         h = self._forward.step(self._forward.params.log_emission(z))
         v = self.model.normaliser.invert(self._gmr.predict(z, h), self.model.output_dims)
+        phase = self.model.phase_probabilities(h)
         if self.transfer_coupling_s is not None and robot_holds:
-            v = v + h[TRANSFER] * self._coupling_gap(rl, rr, left, right, contact_x_m) / self.transfer_coupling_s
-        return self._clamp(v[:3]), self._clamp(v[3:]), h
+            v = v + phase[TRANSFER] * self._coupling_gap(rl, rr, left, right, contact_x_m) / self.transfer_coupling_s
+        return self._clamp(v[:3]), self._clamp(v[3:]), phase
 
     def _coupling_gap(self, rl: NDArray[np.float64], rr: NDArray[np.float64], left: NDArray[np.float64],
                       right: NDArray[np.float64], contact_x_m: float | None) -> NDArray[np.float64]:

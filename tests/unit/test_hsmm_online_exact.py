@@ -53,4 +53,4 @@ def test_online_step_equals_batch_forward_to_1e9(stream: tuple[object, np.ndarra
     batch = forward(marginal, log_b, table)
     np.testing.assert_allclose(h, batch.state_probabilities, atol=1e-9)
     assert online.log_likelihood == pytest.approx(batch.log_likelihood, rel=1e-9)
-    assert len(np.unique(h.argmax(axis=1))) == 3  # every phase is visited: the comparison is not vacuous
+    assert len(np.unique(h.argmax(axis=1))) == model.hsmm.n_states  # every state is visited: not vacuous  # type: ignore[attr-defined]

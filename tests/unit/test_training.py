@@ -35,14 +35,18 @@ def test_train_writes_model_and_card(trained) -> None:  # type: ignore[no-untype
     assert report.train_phase_accuracy > 0.85
     model = load_model(path)
     assert model.card["data"]["held_out_pairs"] == card["data"]["held_out_pairs"]
-    assert model.hsmm.dim == 21 and np.all(model.hsmm.duration_mean_s > 0.2)
+    assert model.hsmm.dim == 21 and model.phase_of_state.tolist() == [0] * 4 + [1] * 4 + [2] * 4
+    assert card["states"][:2] == ["reach.1", "reach.2"]
+    # a phase lasts as long as its sub-states together: reach and retreat ~1 s, transfer well above 0.2 s
+    per_phase_s = np.bincount(model.phase_of_state, weights=model.hsmm.duration_mean_s)
+    assert np.all(per_phase_s > 0.5), per_phase_s
 
 
 def test_hsmm_beats_baseline_on_held_out_pairs(trained, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
     _, path = trained
     result = evaluate(DEMOS, path, out_dir=tmp_path, max_plots=1)
     assert result["pairs"] == ["P09_P10", "P11_P12"]
-    # Measured on the shipped set: HSMM 0.085 m RMSE / 0.036 m DTW vs baseline 0.186 / 0.108
+    # Measured on the shipped set: HSMM 0.065 m RMSE vs baseline 0.186
     # (the baseline goes home once the human giver has let go, as the service's does).
     assert result["hsmm"]["rmse_m"] <= 0.5 * result["baseline"]["rmse_m"]
     assert result["hsmm"]["dtw_m"] <= 0.5 * result["baseline"]["dtw_m"]
