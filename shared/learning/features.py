@@ -129,6 +129,15 @@ def transfer_offset(demo: Demonstration) -> NDArray[np.float64]:
     return facing_receiver_hands(demo.receiver_left[i], demo.receiver_right[i]) - giver
 
 
+def holding_offset(demo: Demonstration) -> NDArray[np.float64]:
+    """(3,) the object's centre minus the giver's hand centre, averaged over the frames before
+    the transfer: where a person's hand markers sit relative to what they hold (behind it:
+    markers are on the back of the hands). A robot's TCPs hold the object at its centre."""
+    before = demo.phase == 0
+    centre = 0.5 * (demo.giver_left[before] + demo.giver_right[before])
+    return np.mean(demo.object[before] - centre, axis=0)
+
+
 def _blocks(layout: FeatureLayout, receiver_pos: NDArray[np.float64], receiver_vel: NDArray[np.float64],
             giver_pos: NDArray[np.float64], obj: NDArray[np.float64], dist_ref_m: NDArray[np.float64]) -> NDArray[np.float64]:
     """Assemble input blocks; positions are (..., 6) = left xyz then right xyz."""

@@ -27,6 +27,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from shared.data.demonstration import Demonstration
+from shared.learning.features import holding_offset
 from shared.learning.metrics import dtw_m, rmse_m
 
 SPEED_RATE_HZ = 100.0
@@ -319,6 +320,12 @@ def path_metrics(robot: HandoverTrack, human: Demonstration) -> dict[str, Any]:
     (:func:`~shared.learning.metrics.rmse_m`, :func:`~shared.learning.metrics.dtw_m`),
     ``compared_s`` the duration compared, and ``arrival_time_error_s`` = robot
     :func:`reach_duration_s` - human :func:`reach_duration_s` (None without transfer).
+
+    Like with like: the robot's hands are its TCPs, which hold the object in its centre
+    plane, while a person's hand markers sit on the back of the hands, behind the object
+    (7 cm in x in ``data/demos``). The human hands are therefore moved by the take's
+    offset from their centre to the object's (:func:`~shared.learning.features.holding_offset`), so both paths
+    say where the object is held; ``handover demo --receiver-demo`` starts the robot there.
     """
     human_s = human.time_s - human.time_s[0]
     compared_s = min(float(human_s[-1]), float(robot.time_s[-1] - robot.time_s[0]))
@@ -326,7 +333,7 @@ def path_metrics(robot: HandoverTrack, human: Demonstration) -> dict[str, Any]:
     at_s = robot.time_s[0] + human_s[keep]
     pred = np.hstack([np.stack([np.interp(at_s, robot.time_s, hand[:, k]) for k in range(3)], axis=1)
                       for hand in (robot.giver_left, robot.giver_right)])
-    ref = np.hstack([human.giver_left[keep], human.giver_right[keep]])
+    ref = np.hstack([human.giver_left[keep], human.giver_right[keep]]) + np.tile(holding_offset(human), 2)
     arrival_s = reach_duration_s(robot) - reach_duration_s(HandoverTrack.from_demonstration(human))
     return {"path_rmse_m": rmse_m(pred, ref), "path_dtw_m": dtw_m(pred, ref), "compared_s": compared_s,
             "arrival_time_error_s": _json(arrival_s)}

@@ -18,7 +18,7 @@ from shared.learning.hsmm import HsmmParams
 MODEL_FORMAT = "handover-hsmm"
 MODEL_VERSION = 3
 """2: adds ``transfer_offset_m`` (the transfer coupling); 3: adds ``phase_of_state`` (sub-states
-per phase). An older model must be retrained."""
+per phase) and ``holding_offset_m``. An older model must be retrained."""
 PHASE_NAMES = ("reach", "transfer", "retreat")
 """The labelled phases, in label order; the planners report one probability per phase."""
 _ARRAYS = ("init", "transition", "means", "covs", "duration_mean_s", "duration_std_s")
@@ -51,6 +51,11 @@ class TrainedModel:
     """(K,) the labelled phase each HSMM state belongs to. A phase may own several states in
     sequence (its sub-states: the start and the end of a reach move differently); the phase
     probability is the sum of its states' (:meth:`phase_probabilities`)."""
+    holding_offset_m: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
+    """(3,) mean over training of the object's centre minus the giver's hand centre before the
+    transfer (:func:`~shared.learning.features.holding_offset`). The features were learnt on
+    hand markers, which sit behind the object; a robot's TCPs hold it at its centre, so the
+    planner sees a robot's hands this much further back (``HsmmPlanner(tcp_hands=True)``)."""
     card: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -62,6 +67,8 @@ class TrainedModel:
             raise ModelError("dist_ref_m must have 3 values and rate_hz be positive")
         if np.shape(self.transfer_offset_m) != (6,) or not np.all(np.isfinite(self.transfer_offset_m)):
             raise ModelError("transfer_offset_m must have 6 finite values (left xyz, right xyz)")
+        if np.shape(self.holding_offset_m) != (3,) or not np.all(np.isfinite(self.holding_offset_m)):
+            raise ModelError("holding_offset_m must have 3 finite values (x, y, z)")
         owners = np.asarray(self.phase_of_state)
         if (owners.shape != (self.hsmm.n_states,) or not np.issubdtype(owners.dtype, np.integer)
                 or set(owners.tolist()) != set(range(len(PHASE_NAMES)))):
@@ -93,7 +100,7 @@ def save_model(model: TrainedModel, path: str | Path) -> Path:
     with path.open("wb") as fh:
         np.savez(fh, **arrays, norm_mean=model.normaliser.mean, norm_std=model.normaliser.std,
                  dist_ref_m=model.dist_ref_m, transfer_offset_m=model.transfer_offset_m,
-                 phase_of_state=model.phase_of_state, meta_json=np.array(json.dumps(meta)))
+                 phase_of_state=model.phase_of_state, holding_offset_m=model.holding_offset_m, meta_json=np.array(json.dumps(meta)))
     return path
 
 
@@ -118,7 +125,7 @@ def load_model(path: str | Path) -> TrainedModel:
     if meta.get("format") != MODEL_FORMAT or meta.get("version") != MODEL_VERSION:
         raise ModelError(f"{path}: format {meta.get('format')!r} v{meta.get('version')!r} is not "
                          f"{MODEL_FORMAT!r} v{MODEL_VERSION}; retrain it with `handover train`")
-    missing = [k for k in ("transfer_offset_m", "phase_of_state") if k not in data]
+    missing = [k for k in ("transfer_offset_m", "phase_of_state", "holding_offset_m") if k not in data]
     if missing:
         raise ModelError(f"{path}: missing arrays {missing}")
     try:
@@ -127,6 +134,6 @@ def load_model(path: str | Path) -> TrainedModel:
         hsmm = HsmmParams(*(data[k] for k in _ARRAYS))
         return TrainedModel(hsmm, layout, Normaliser(data["norm_mean"], data["norm_std"]), data["dist_ref_m"],
                             float(meta["rate_hz"]), data["transfer_offset_m"], data["phase_of_state"],
-                            meta.get("card", {}))
+                            data["holding_offset_m"], meta.get("card", {}))
     except (KeyError, TypeError, ValueError) as exc:
         raise ModelError(f"{path}: incompatible model ({exc})") from exc

@@ -18,6 +18,7 @@ from shared.errors import DatasetError
 from shared.learning.features import (
     FeatureLayout,
     Normaliser,
+    holding_offset,
     input_features,
     mid_transfer_distances,
     output_features,
@@ -93,7 +94,8 @@ def fit_model(demos: list[Demonstration], config: TrainConfig) -> tuple[TrainedM
         hsmm, em_history = fit_em(hsmm, sequences, config.rate_hz, config.em_iterations, fit)
     offset_m = np.mean([transfer_offset(d) for d in at_rate], axis=0)
     model = TrainedModel(hsmm, config.layout, normaliser, dist_ref_m, config.rate_hz, offset_m,
-                         np.repeat(np.arange(len(PHASE_NAMES)), per_phase))
+                         np.repeat(np.arange(len(PHASE_NAMES)), per_phase),
+                         np.mean([holding_offset(d) for d in at_rate], axis=0))
     marginal = hsmm.marginal(model.input_dims)
     table_joint, table_in = hsmm.duration_table(config.rate_hz), marginal.duration_table(config.rate_hz)
     ll = sum(forward(hsmm, hsmm.log_emission(s), table_joint).log_likelihood for s in sequences)
@@ -157,6 +159,10 @@ def _card(model: TrainedModel, cfg: TrainConfig, dataset_dir: str | Path, used: 
                      "transfer_offset": "mean over training demonstrations of the facing receiver hand minus the giver "
                                         "hand at the middle transfer frame (left xyz, right xyz); the planner's "
                                         "transfer coupling aims there",
+                     "holding_offset_m": model.holding_offset_m.round(4).tolist(),
+                     "holding_offset": "mean over training demonstrations of the object centre minus the giver's hand "
+                                       "centre before the transfer; a robot's TCPs are taken this far ahead of the "
+                                       "hand markers the features were learnt on",
                      "normalisation": "z-score per joint dimension (mean/std stored in the .npz)"},
         "hsmm": {"init": hsmm.init.round(4).tolist(), "transition": hsmm.transition.round(4).tolist(),
                  "duration_mean_s": hsmm.duration_mean_s.round(4).tolist(),

@@ -7,6 +7,11 @@ was, not where the robot's is. So the take plays until its hands come within
 transfer begins, or it ends); from there a :class:`ReactiveReceiver` continues the same
 reach from the same positions and velocities and takes hold physically. Every handover
 replays the take from its start, aligned with ``event/handover_start``.
+
+Between handovers (before the first, and once the synthetic receiver is back at rest) the
+person waits where the take starts, so the hands do not jump when a handover begins: a
+planner that resets at the start would otherwise see the jump as a burst of receiver
+speed, and a learnt one takes it for a reach already under way.
 """
 
 from __future__ import annotations
@@ -51,24 +56,38 @@ class ReplayThenReceiver(MocapSource):
         self._handoff_distance_m = handoff_distance_m
         self.handoffs = 0
         self._restart()
+        self._waiting = True
 
     def _restart(self) -> None:
         self._replay = DemonstrationReplay(self._demonstration)
         self._receiver: ReactiveReceiver | None = None
         self._last: MocapFrame | None = None
+        self._waiting = False
 
     @property
     def replaying(self) -> bool:
-        """True while the recorded person's hands are shown, False once the receiver took over."""
+        """True while the recorded person's hands are shown (reaching or waiting at the take's
+        start), False once the receiver took over."""
         return self._receiver is None
 
     def on_handover_start(self, start: HandoverStart) -> None:
         self._restart()
 
+    def _waiting_frame(self, now_s: float) -> MocapFrame:
+        """The take's first hands, held: the person stands ready for the next handover."""
+        first = DemonstrationReplay(self._demonstration).next_frame(now_s)
+        assert first is not None  # a fresh replay always has its first sample
+        return MocapFrame(time_s=now_s, left=first.left, right=first.right, phase=Phase.IDLE,
+                          height_m=self._params.height_m)
+
     def counts(self) -> dict[str, int]:
         return {"receiver_handoffs": self.handoffs}
 
     def next_frame(self, now_s: float, *, scene: ObjectObservation | None = None) -> MocapFrame | None:
+        if self._receiver is not None and self._receiver.phase is Phase.IDLE:
+            self._receiver, self._waiting = None, True  # back at rest after its handover
+        if self._waiting:
+            return self._waiting_frame(now_s)
         if self._receiver is None:
             frame = self._replay.next_frame(now_s)
             if frame is not None and not self._should_hand_off(frame, scene):

@@ -34,16 +34,26 @@ class HsmmPlanner(IntegratingPlanner):
     contact distance instead of the training objects' mean. Only while the robot holds the
     object: after the release nothing couples the hands, and a coupled retreat would chase
     the receiver (and, looking like transfer to the features, stay there). None: off.
+
+    ``tcp_hands``: the hands it is given are a robot's TCPs, which hold the object at its
+    centre, not a person's hand markers, which sit behind it (the model's
+    ``holding_offset_m``, 7 cm in x on ``data/demos``). The features then see the hands that
+    much further back, as in training; plans stay in TCP coordinates. Without it, a robot
+    looked 7 cm closer to the receiver and holding the object 7 cm off its usual grasp, and a
+    replayed receiver met a robot that hardly moved. Off for rollouts on demonstrations,
+    whose giver hands are markers.
     """
 
     def __init__(self, model: TrainedModel, rate_hz: float | None = None, max_speed_mps: float = 1.2, *,
-                 limits: PlanLimits = PlanLimits(), transfer_coupling_s: float | None = 0.15) -> None:
+                 limits: PlanLimits = PlanLimits(), transfer_coupling_s: float | None = 0.15,
+                 tcp_hands: bool = False) -> None:
         if transfer_coupling_s is not None and not transfer_coupling_s > 0:
             raise ValueError("transfer_coupling_s must be positive or None")
         self.model = model
         rate = model.rate_hz if rate_hz is None else rate_hz
         self.max_speed_mps = max_speed_mps
         self.transfer_coupling_s = transfer_coupling_s
+        self._marker_shift = model.holding_offset_m.copy() if tcp_hands else np.zeros(3)
         self._features = OnlineFeatures(model.layout, rate, model.dist_ref_m)
         self._forward = OnlineForward(model.hsmm.marginal(model.input_dims), rate)
         self._gmr = GmrRegressor.from_joint(model.hsmm.means, model.hsmm.covs, model.input_dims, model.output_dims)
@@ -60,7 +70,7 @@ class HsmmPlanner(IntegratingPlanner):
         return self._features.state_bytes + self._forward.state_bytes
 
     def _velocities(self, rl, rr, left, right, obj, robot_holds, contact_x_m):  # type: ignore[no-untyped-def]
-        x = self._features.step(rl, rr, left, right, obj)
+        x = self._features.step(rl, rr, left - self._marker_shift, right - self._marker_shift, obj)
         z = self.model.normaliser.apply(x, self.model.input_dims)
         h = self._forward.step(self._forward.params.log_emission(z))
         v = self.model.normaliser.invert(self._gmr.predict(z, h), self.model.output_dims)
@@ -72,7 +82,7 @@ class HsmmPlanner(IntegratingPlanner):
     def _coupling_gap(self, rl: NDArray[np.float64], rr: NDArray[np.float64], left: NDArray[np.float64],
                       right: NDArray[np.float64], contact_x_m: float | None) -> NDArray[np.float64]:
         """(6,) from the plan to where the transfer offset puts the hands next to the receiver's."""
-        offset = self.model.transfer_offset_m.copy()
+        offset = self.model.transfer_offset_m - np.tile(self._marker_shift, 2)
         if contact_x_m is not None:
             offset[[0, 3]] = contact_x_m
         return facing_receiver_hands(rl, rr) - offset - np.concatenate([left, right])

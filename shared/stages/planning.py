@@ -112,7 +112,7 @@ def hsmm_stage(tree: dict[str, Any]) -> PlanningStage:
     model = load_model(path if path.is_absolute() else REPO_ROOT / path)
     rate_hz = section(tree, "control", ControlConfig).rate_hz
     planner = HsmmPlanner(model, rate_hz, config.max_speed_mps, limits=plan_limits(tree),
-                          transfer_coupling_s=config.transfer_coupling_s)
+                          transfer_coupling_s=config.transfer_coupling_s, tcp_hands=True)
     return PlanningStage("hsmm", planner, section(tree, "planning", PlanningConfig))
 
 

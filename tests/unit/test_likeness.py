@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from shared.data import Demonstration
+from shared.learning.features import holding_offset
 from shared.learning.likeness import (
     HandoverTrack,
     HumanReference,
@@ -52,6 +53,10 @@ def _hands(time_s: np.ndarray, *, reach_m: float, reach_s: float, receiver_m: fl
             "receiver_left": receiver - HALF_WIDTH, "receiver_right": receiver + HALF_WIDTH}
 
 
+HOLDING_OFFSET = np.array([0.07, 0.0, 0.0])
+"""Where a take's object sits relative to its giver's hand markers (as in data/demos)."""
+
+
 def _robot_track(time_s: np.ndarray, *, reach_s: float = 1.0, transfers: bool = True, **kw: float) -> HandoverTrack:
     """Robot-style track: the receiver holds from the end of the reach, the robot until the
     end of the hold."""
@@ -82,7 +87,8 @@ def _demo(name: str, *, reach_m: float = 0.4, reach_s: float = 1.0, receiver_z_m
     end_s = START_S + reach_s
     phase = np.where(time_s < end_s - 1e-9, 0, np.where(time_s <= end_s + HOLD_S, 1, 2))
     hands = _hands(time_s, reach_m=reach_m, reach_s=reach_s, receiver_z_m=receiver_z_m, giver_z_m=giver_z_m)
-    return Demonstration(name, pair[0], pair[1], "pot", time_s, object=hands["giver_left"], phase=phase,
+    held = 0.5 * (hands["giver_left"] + hands["giver_right"]) + HOLDING_OFFSET  # the object, ahead of the hands
+    return Demonstration(name, pair[0], pair[1], "pot", time_s, object=held, phase=phase,
                          receiver_height_m=STATURE_PER_HAND_HEIGHT * receiver_z_m,
                          rate_hz=RATE_HZ, **hands)
 
@@ -230,12 +236,33 @@ def test_a_failed_handover_is_skipped_and_counted() -> None:
     json.dumps(nothing, allow_nan=False)
 
 
+def _holding_like_the_take(track: HandoverTrack) -> HandoverTrack:
+    """The same track with the giver's hands moved by HOLDING_OFFSET: robot TCPs that hold
+    the object where a take's giver held it."""
+    return HandoverTrack(track.time_s, track.giver_left + HOLDING_OFFSET, track.giver_right + HOLDING_OFFSET,
+                         track.receiver_left, track.receiver_right, transfer_index=track.transfer_index,
+                         release_index=track.release_index)
+
+
+def test_replay_compares_where_the_object_is_held() -> None:
+    """A robot whose TCPs hold the object where the take's giver held it (hand markers plus
+    the take's holding offset) follows that giver exactly; one at the bare hand markers is
+    off by the offset."""
+    demo = _demo("d#1")
+    time_s = _jittered(float(demo.time_s[-1]) + 0.5, seed=4)
+    markers = _robot_track(time_s)
+    holding = _holding_like_the_take(markers)
+    np.testing.assert_allclose(holding_offset(demo), HOLDING_OFFSET, atol=1e-12)
+    assert path_metrics(holding, demo)["path_rmse_m"] == pytest.approx(0.0, abs=2e-3)
+    assert path_metrics(markers, demo)["path_rmse_m"] == pytest.approx(0.07, abs=2e-3)
+
+
 def test_replay_path_of_an_offset_robot_is_the_offset() -> None:
     demo = _demo("d#1")
     # Same motion, 5 cm to the side (orthogonal to every movement), on jittered stamps.
     time_s = _jittered(float(demo.time_s[-1]) + 0.5, seed=5)
     robot = _robot_track(time_s)
-    side = np.array([0.0, 0.05, 0.0])
+    side = np.array([0.0, 0.05, 0.0]) + HOLDING_OFFSET
     shifted = HandoverTrack(time_s, robot.giver_left + side, robot.giver_right + side, robot.receiver_left,
                             robot.receiver_right, transfer_index=robot.transfer_index, release_index=robot.release_index)
     out = path_metrics(shifted, demo)
@@ -247,10 +274,10 @@ def test_replay_path_of_an_offset_robot_is_the_offset() -> None:
 
 def test_replay_of_a_slower_shorter_robot() -> None:
     demo = _demo("d#1")
-    robot = _robot_track(_uniform(1.7), reach_s=1.3)  # ends mid-hold, 0.3 s later than the human
+    robot = _holding_like_the_take(_robot_track(_uniform(1.7), reach_s=1.3))  # ends mid-hold, 0.3 s late
     out = path_metrics(robot, demo)
     assert out["compared_s"] == pytest.approx(robot.time_s[-1], abs=1e-9)
     assert out["arrival_time_error_s"] == pytest.approx(0.3, abs=1.5 / RATE_HZ)
     assert out["path_rmse_m"] > out["path_dtw_m"] > 0.0  # lagging behind: time warping forgives the delay
-    failed = path_metrics(_robot_track(_uniform(1.5), transfers=False), demo)
+    failed = path_metrics(_holding_like_the_take(_robot_track(_uniform(1.5), transfers=False)), demo)
     assert failed["arrival_time_error_s"] is None and failed["path_rmse_m"] < 1e-9

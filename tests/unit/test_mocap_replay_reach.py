@@ -27,12 +27,17 @@ def _run(source: ReplayThenReceiver, scene: ObjectObservation, duration_s: float
     return np.array(hands), replaying
 
 
+def _started(source: ReplayThenReceiver) -> ReplayThenReceiver:
+    source.on_handover_start(None)  # type: ignore[arg-type]  (the source ignores the event's content)
+    return source
+
+
 def test_the_recorded_reach_plays_until_contact_then_continues_without_a_jump() -> None:
     take = _take()
     i = int(np.flatnonzero(take.phase == 1)[0])
     # the robot holds the object where the human giver held it when the receiver took hold
     scene = ObjectObservation(position=take.object[i], half_width_m=0.15, half_depth_m=0.05)
-    source = ReplayThenReceiver(take, receiver_like(take))
+    source = _started(ReplayThenReceiver(take, receiver_like(take)))
     hands, replaying = _run(source, scene, 3.0)
     switch = replaying.index(False)
     replay = DemonstrationReplay(take)
@@ -49,7 +54,7 @@ def test_the_recorded_reach_plays_until_contact_then_continues_without_a_jump() 
 def test_an_object_out_of_the_recorded_path_is_reached_by_the_synthetic_receiver() -> None:
     take = _take()
     scene = ObjectObservation(position=np.array([0.45, 0.0, 1.0]), half_width_m=0.15, half_depth_m=0.05)
-    source = ReplayThenReceiver(take, receiver_like(take))
+    source = _started(ReplayThenReceiver(take, receiver_like(take)))
     _run(source, scene, 4.0)
     assert source.handoffs == 1  # at the take's transfer label at the latest
     frame = source.next_frame(10.0 + 4.0, scene=scene)
@@ -60,10 +65,32 @@ def test_an_object_out_of_the_recorded_path_is_reached_by_the_synthetic_receiver
 def test_every_handover_replays_the_take_from_its_start() -> None:
     take = _take()
     scene = ObjectObservation(position=np.array([0.45, 0.0, 1.0]), half_width_m=0.15, half_depth_m=0.05)
-    source = ReplayThenReceiver(take, receiver_like(take))
+    source = _started(ReplayThenReceiver(take, receiver_like(take)))
     first = source.next_frame(10.0, scene=scene)
     _run(source, scene, 2.0)
-    source.on_handover_start(None)  # type: ignore[arg-type]  (the source ignores the event's content)
+    source.on_handover_start(None)  # type: ignore[arg-type]
     again = source.next_frame(20.0, scene=scene)
     np.testing.assert_allclose(again.left, first.left)
     assert source.replaying and again.height_m == receiver_like(take).height_m
+
+
+def test_between_handovers_the_person_waits_where_the_take_starts() -> None:
+    """Before the first handover and once the synthetic receiver is back at rest, the hands
+    hold the take's first frame, so a handover's start never shows a jump."""
+    take = _take()
+    scene = ObjectObservation(position=np.array([0.45, 0.0, 1.0]), half_width_m=0.15, half_depth_m=0.05)
+    source = ReplayThenReceiver(take, receiver_like(take))
+    first = DemonstrationReplay(take).next_frame(0.0)
+    start = np.concatenate([first.left, first.right])
+    waiting, _ = _run(source, scene, 3.0)  # no handover has started: 3 s of the same pose
+    np.testing.assert_allclose(waiting, np.tile(start, (len(waiting), 1)))
+    assert source.next_frame(13.0, scene=scene).phase is Phase.IDLE
+    source.on_handover_start(None)  # type: ignore[arg-type]
+    released = ObjectObservation(position=scene.position, half_width_m=0.15, half_depth_m=0.05, released=True)
+    t_s, frames = 20.0, []
+    for k in range(int(12.0 * RATE_HZ)):  # reach, hold, retreat (the robot lets go), rest
+        frame = source.next_frame(t_s + k / RATE_HZ, scene=scene if k < 4 * RATE_HZ else released)
+        frames.append(np.concatenate([frame.left, frame.right]))
+    assert source.handoffs == 1
+    np.testing.assert_allclose(frames[-1], start)  # back to waiting at the take's start
+    assert source.next_frame(t_s + 12.5, scene=released).phase is Phase.IDLE

@@ -138,3 +138,59 @@ def test_load_model_errors(tmp_path: Path, trained) -> None:  # type: ignore[no-
 def test_shipped_default_model_loads() -> None:
     model = load_model(DEMOS.parents[1] / "models" / "hsmm" / "default.npz")
     assert model.card["data"]["train_pairs"] == ["P07_P08"]
+
+
+def _held_out_peak_speed(model, planner_of=HsmmPlanner) -> tuple[float, float]:  # type: ignore[no-untyped-def]
+    """Median over the held-out takes of the rollout's and the human giver's peak hand speed
+    while holding (the likeness definition)."""
+    import dataclasses
+
+    from shared.data import resample
+    from shared.learning.likeness import HandoverTrack, peak_speed_mps
+
+    demos, _ = load_dataset(DEMOS, pairs=("P09_P10", "P11_P12"))
+    robot, human = [], []
+    for demo in (resample(d, model.rate_hz) for d in demos):
+        pos = rollout(planner_of(model), demo).positions
+        track = HandoverTrack.from_demonstration(demo)
+        human.append(peak_speed_mps(track))
+        robot.append(peak_speed_mps(dataclasses.replace(track, giver_left=pos[:, :3], giver_right=pos[:, 3:])))
+    return float(np.median(robot)), float(np.median(human))
+
+
+def test_sub_states_give_the_reach_a_human_peak_speed(trained, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+    """One state per phase moves at about the reach's mean speed (peak 0.40 vs the humans'
+    0.50 m/s on the held-out takes); four sub-states per phase learn the bell shape."""
+    from shared.learning.training import TrainConfig
+
+    _, path = trained
+    robot, human = _held_out_peak_speed(load_model(path))
+    one = train(DEMOS, tmp_path / "one.npz", TrainConfig(substates_per_phase=1))
+    robot_one, _ = _held_out_peak_speed(load_model(one.model_path))
+    assert 0.9 * human <= robot <= 1.1 * human, (robot, human)
+    assert robot_one < 0.85 * human, (robot_one, human)
+    assert load_model(one.model_path).phase_of_state.tolist() == [0, 1, 2]
+
+
+def test_tcp_hands_are_seen_where_a_persons_hand_markers_would_be(trained) -> None:  # type: ignore[no-untyped-def]
+    """A robot whose TCPs hold the object where a person's hands held it (markers + the
+    model's holding offset) gets the plan the person's markers get, shifted by that offset."""
+    _, path = trained
+    model = load_model(path)
+    assert 0.03 < model.holding_offset_m[0] < 0.12  # markers sit behind the object
+    demo = load_dataset(DEMOS, pairs=("P09_P10",))[0][0]
+    from shared.data import resample
+
+    demo = resample(demo, model.rate_hz)
+    shift = model.holding_offset_m
+    markers, tcps = HsmmPlanner(model), HsmmPlanner(model, tcp_hands=True)
+    left, right = demo.giver_left[0], demo.giver_right[0]
+    for t in range(len(demo)):
+        holds = bool(demo.phase[t] != 2)
+        a = markers.step(PlannerInput(0.0, demo.receiver_left[t], demo.receiver_right[t], left, right, demo.object[t],
+                                      robot_holds=holds))
+        b = tcps.step(PlannerInput(0.0, demo.receiver_left[t], demo.receiver_right[t], left + shift, right + shift,
+                                   demo.object[t], robot_holds=holds))
+        np.testing.assert_allclose(b.left, a.left + shift, atol=1e-9)
+        np.testing.assert_allclose(b.phase, a.phase, atol=1e-12)
+        left, right = a.left, a.right

@@ -34,7 +34,8 @@ def add_command(subparsers: argparse._SubParsersAction) -> None:
     demo.add_argument("--receiver-demo", type=Path, default=None, metavar="FILE",
                       help="a dataset CSV take: its receiver reaches each handover until contact, then the "
                            "synthetic receiver takes hold; the summary compares the robot with that take's giver")
-    demo.add_argument("--objects", default=None, help="comma-separated objects (default: episode.objects)")
+    demo.add_argument("--objects", default=None,
+                      help="comma-separated objects (default: episode.objects; with --receiver-demo, the take's)")
     demo.add_argument("--record", type=Path, default=None, metavar="FILE", help="also write an MCAP recording")
     demo.add_argument("--video", action="store_true", help="also render <run folder>/handover.mp4 (offscreen, 640x480, 20 fps)")
     demo.add_argument("--view", action="store_true",
@@ -69,15 +70,16 @@ def demo_command(args: argparse.Namespace) -> int:
     franka = args.robot == "franka-sim"
     if franka and args.video:
         raise CellError("--video renders the MuJoCo cell; franky-sim has no cell to render")
+    comparison = human_comparison(tree, args.controller, args.receiver_demo)
     service_args = (["--config", str(args.config)] if args.config else []) + [
-        arg for override in args.overrides + (["robot.model=fr3"] if franka else []) for arg in ("--set", override)]
+        arg for override in args.overrides + (["robot.model=fr3"] if franka else []) + _replay_start(comparison)
+        for arg in ("--set", override)]
     cell = LocalCell(log_dir=out / "logs", extra_args=tuple(service_args))
     mocap_args = ["--seed", str(args.seed)]
     if args.receiver_height is not None:
         mocap_args += ["--receiver-height", str(args.receiver_height)]
     if args.receiver_demo is not None:
         mocap_args += ["--receiver-demo", str(args.receiver_demo)]
-    comparison = human_comparison(tree, args.controller, args.receiver_demo)
     progress = _progress(args.handovers)
     monitor = session = None
     try:
@@ -101,7 +103,8 @@ def demo_command(args: argparse.Namespace) -> int:
                               + (["viewer"] if args.view else []))
         if view_url:
             print(f"live view: {view_url}", file=sys.stderr)
-        sim_args = ["--objects", args.objects] if args.objects else []
+        objects = args.objects or _replayed_object(comparison)
+        sim_args = ["--objects", objects] if objects else []
         if args.video:
             sim_args += ["--video", str(out / "handover.mp4")]
         if franka:  # the driver retries until franky-sim serves
@@ -182,6 +185,26 @@ def human_comparison(tree: dict, controller: str, receiver_demo: Path | None) ->
         comparison["replayed"] = replayed
         comparison["replayed_offline_rmse_m"] = float(evaluate_model(model, [replayed])[controller]["rmse_m"])
     return comparison
+
+
+def _replay_start(comparison: dict) -> list[str]:
+    """With a replayed take, the robot holds the object where that take's giver held it at
+    the start (``sim.hold_center_m``): the path it is compared with starts there too, and
+    the take's receiver reaches for an object where it was recorded."""
+    replayed = comparison.get("replayed")
+    if replayed is None:
+        return []
+    x, y, z = (round(float(v), 4) for v in replayed.object[0])
+    return [f"sim.hold_center_m=[{x}, {y}, {z}]"]
+
+
+def _replayed_object(comparison: dict) -> str | None:
+    """The replayed take's object when the catalogue has it: where the receiver's hands stop
+    depends on the object's depth, so the robot hands over what the person was given."""
+    from shared.objects import object_names
+
+    replayed = comparison.get("replayed")
+    return replayed.object_name if replayed is not None and replayed.object_name in object_names() else None
 
 
 def _interrupt(signum: int, frame: object) -> None:
