@@ -15,7 +15,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.signal import savgol_filter
 
 from shared.data.demonstration import Demonstration
 
@@ -154,6 +153,8 @@ def output_features(demo: Demonstration, smooth_s: float = 0.1) -> NDArray[np.fl
     giver = np.concatenate([demo.giver_left, demo.giver_right], axis=1)
     window = max(5, int(round(smooth_s * demo.rate_hz)) | 1)
     if smooth_s > 0 and window < len(giver):
+        from scipy.signal import savgol_filter  # offline only: scipy.signal costs the hsmm service ~0.5 s at start
+
         giver = savgol_filter(giver, window, 2, axis=0, mode="interp")
     vel = np.diff(giver, axis=0) * demo.rate_hz
     return np.concatenate([vel, vel[-1:]], axis=0)
