@@ -11,11 +11,12 @@ wants the newest data, not a backlog); events are kept.
 from __future__ import annotations
 
 import collections
+import copy
 import logging
 import threading
 import time
 from collections.abc import Iterator
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields
 from typing import TypeVar
 
 import zenoh
@@ -77,6 +78,22 @@ def received_s(message: Message) -> float | None:
     return getattr(message, _RECEIVED_S, None)
 
 
+_STAMP_SPECS = {f.name: f.metadata["spec"] for f in fields(Message) if f.name in ("seq", "stamp", "origin", "trace")}
+
+
+def _stamped(message: M, **stamps: object) -> M:
+    """``message`` with the fields a publisher sets, each checked by its own field spec.
+
+    ``dataclasses.replace`` would re-check every field (~25 µs for a command, paid per
+    message by every stage); the others were checked when ``message`` was built and a
+    frozen record cannot have changed since, so checking only what changes keeps every check."""
+    stamped = copy.copy(message)
+    vars(stamped).pop(_RECEIVED_S, None)  # built here, not received
+    for name, value in stamps.items():
+        object.__setattr__(stamped, name, _STAMP_SPECS[name].check(name, value))
+    return stamped
+
+
 class Publisher:
     """Publishes one message type, filling ``v``, ``seq``, ``stamp``, ``origin`` and ``trace``."""
 
@@ -99,9 +116,7 @@ class Publisher:
             received = received_s(cause)
             row = (self._stage, stamp if received is None else received, stamp)
             trace = ((*(cause.trace or ()), row))[-MAX_TRACE_STAGES:]
-        stamped = replace(
-            message, seq=self._seq, stamp=stamp, origin=stamp if origin is None else origin, trace=trace
-        )
+        stamped = _stamped(message, seq=self._seq, stamp=stamp, origin=stamp if origin is None else origin, trace=trace)
         self._publisher.put(encode(stamped))
         self._seq += 1
         if self._counters is not None:
