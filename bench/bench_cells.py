@@ -1,13 +1,15 @@
 """Scale on one machine: N full cells (each mocap, hsmm, grip, ik and its own sim) on one
-router at 120 Hz; p99 mocap -> robot/command and drops for N = 1, 2, 4, 8, the transport
-floor beside them. Writes bench/results/cells.json.
-Usage: python bench/bench_cells.py [--duration 10] [--cells 1 2 4 8] [--mode client]
+router at 120 Hz; p99 mocap -> robot/command and every loss for N = 1, 2, 4, 8, the
+transport floor beside them, the CPU each kind of process took, and a py-spy profile of
+one stage of cell0 (``--profile``, ik by default). Writes bench/results/cells.json.
+Usage: python bench/bench_cells.py [--duration 10] [--cells 1 2 4 8] [--mode peer] [--profile ik]
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+from collections import defaultdict
 
 from cellrun import run
 
@@ -15,29 +17,47 @@ from services.cli.demo.cell import CellError
 from common import write_results
 
 
+def cpu_by_kind(cpu: dict[str, float]) -> dict[str, float]:
+    """Percent of one core per kind of process (every cell's ik together, ...); 200 = both cores."""
+    totals: dict[str, float] = defaultdict(float)
+    for name, percent in cpu.items():
+        totals[name.split("/")[0] if name.startswith("floor") else name.rsplit("/", 1)[-1]] += percent
+    return {kind: round(v, 1) for kind, v in sorted(totals.items(), key=lambda item: -item[1])}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--duration", type=float, default=10.0)
     parser.add_argument("--cells", type=int, nargs="+", default=[1, 2, 4, 8])
     parser.add_argument("--rate", type=float, default=120.0)
-    parser.add_argument("--mode", default="client", choices=["client", "peer"])
+    parser.add_argument("--mode", default="peer", choices=["client", "peer"])
+    parser.add_argument("--profile", default="ik", help="cell0's service to sample with py-spy")
     args = parser.parse_args()
     rows: list[dict[str, object]] = []
     results = {"rate_hz": args.rate, "mode": args.mode, "duration_s": args.duration, "rows": rows}
     for n in args.cells:
         try:
-            case = run(cells=n, rate_hz=args.rate, duration_s=args.duration, mode=args.mode, startup_s=60.0 + 30.0 * n)
+            case = run(cells=n, rate_hz=args.rate, duration_s=args.duration, mode=args.mode,
+                       startup_s=60.0 + 30.0 * n, profile=args.profile)
         except CellError as error:  # the machine could not even start N cells: that is the answer for N
             rows.append({"cells": n, "failed": str(error).splitlines()[0]})
             write_results("cells", results)
             continue
-        drops = {k: sum(c["drops"][k] for c in case["per_cell"].values()) for k in next(iter(case["per_cell"].values()))["drops"]}
-        rows.append({"cells": n, "end_to_end_ms": case["end_to_end_ms"], "floor_ms": case["floor_ms"],
-                     "drops_total": drops, "commands_per_cell": {k: c["commands"] for k, c in case["per_cell"].items()},
-                     "expected_commands_per_cell": case["expected_commands_per_cell"],
-                     "per_stage_cell0": case["per_cell"].get("cell0", {}).get("per_stage")})
+        cells = case["per_cell"].values()
+        rows.append({
+            "cells": n, "load_average_during": case["load_average_during"],
+            "end_to_end_ms": case["end_to_end_ms"], "floor_ms": case["floor_ms"],
+            "frames_seen": sum(c["frames_seen"] for c in cells), "frames_expected": n * int(args.rate * args.duration),
+            "frames_without_command": sum(c["frames_without_command"] for c in cells),
+            "drops_total": {k: sum(c["drops"][k] for c in cells) for k in next(iter(cells))["drops"]},
+            "boundary_total": {k: sum(c["boundary"][k] for c in cells) for k in next(iter(cells))["boundary"]},
+            "cpu_percent_by_kind": cpu_by_kind(case["cpu_percent_of_one_core"]),
+            "per_stage_cell0": case["per_cell"].get("cell0", {}).get("per_stage"),
+            "profile": case.get("profile"),
+        })
+        print(json.dumps({k: rows[-1][k] for k in ("cells", "end_to_end_ms", "floor_ms", "frames_without_command",
+                                                    "drops_total", "cpu_percent_by_kind")}), flush=True)
         write_results("cells", results)  # after each N: a later N that fails keeps the earlier rows
-    print(json.dumps(results, indent=2))
 
 
 if __name__ == "__main__":

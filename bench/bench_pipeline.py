@@ -1,10 +1,14 @@
 """End to end, mocap frame -> robot/command, every service a process and the sim running,
 with the transport floor (a source and four trivial relays, same router and Zenoh mode)
-measured beside it in the same run; at 120 Hz and 1 kHz, client and peer mode.
+measured beside it in the same run; at 120 Hz and 1 kHz, peer (default) and client mode.
 
-Writes bench/results/pipeline.json. Short by default; the issue's figures want
-``--duration 60`` on a quiet machine.
-Usage: python bench/bench_pipeline.py [--duration 10] [--rates 120 1000] [--modes client peer]
+For each case it says whether the issue's targets hold: at 120 Hz p99 <= 4 ms and
+<= 1.5x the floor's p99; at 1 kHz the source sent every frame, no stage dropped or
+skipped anything (cellrun.DROP_COUNTERS, summed over every service's stats), every frame
+became a command but those a handover start made moot by design (cellrun.BOUNDARY_COUNTERS)
+and p99 <= one frame period. Writes bench/results/pipeline.json.
+Usage: python bench/bench_pipeline.py [--duration 10] [--fast-duration 60] [--rates 120 1000]
+       [--modes peer client] [--profile ik]
 """
 
 from __future__ import annotations
@@ -13,19 +17,61 @@ import argparse
 import json
 
 from cellrun import run
-from common import write_results
+from common import RESULTS_DIR, write_results
+
+SLOW_P99_MS, SLOW_FLOOR_RATIO = 4.0, 1.5
+
+
+def verdict(case: dict) -> dict[str, object]:
+    """The targets for this case's rate, each with the figure it was judged on."""
+    cell = case["per_cell"]["cell0"]
+    p99 = case["end_to_end_ms"]["p99"]
+    lost = cell["frames_without_command"]
+    boundary = sum(cell["boundary"].values())  # frames a handover start made moot, by design
+    dropped = sum(cell["drops"].values()) + cell["command_seq_gaps"]
+    skipped = max(0, cell["frames_expected"] - cell["frames_seen"])
+    if case["rate_hz"] <= 120:
+        ratio = case["ratio_p99_end_to_end_over_floor"]
+        return {"p99_ms": p99, "p99_within_4_ms": p99 is not None and p99 <= SLOW_P99_MS,
+                "ratio_to_floor": ratio, "ratio_within_1_5": ratio is not None and ratio <= SLOW_FLOOR_RATIO,
+                "frames_without_command": lost, "at_handover_starts": boundary, "drops": dropped}
+    period_ms = 1e3 / case["rate_hz"]
+    return {"p99_ms": p99, "p99_within_one_frame": p99 is not None and p99 <= period_ms,
+            "frames_without_command": lost, "at_handover_starts": boundary, "stage_drops": dropped,
+            "source_ticks_short": skipped,
+            "sustained_without_loss": dropped == 0 and skipped <= 1 and lost <= boundary}
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--duration", type=float, default=10.0, help="measured seconds per case (after warm-up)")
+    parser.add_argument("--duration", type=float, default=10.0, help="measured seconds at 120 Hz (after warm-up)")
+    parser.add_argument("--fast-duration", type=float, default=60.0, help="measured seconds above 120 Hz")
     parser.add_argument("--rates", type=float, nargs="+", default=[120.0, 1000.0])
-    parser.add_argument("--modes", nargs="+", default=["client", "peer"], choices=["client", "peer"])
+    parser.add_argument("--modes", nargs="+", default=["peer", "client"], choices=["client", "peer"])
+    parser.add_argument("--no-floor", action="store_true", help="the pipeline alone (no relay chain beside it)")
+    parser.add_argument("--profile", default=None, help="py-spy one cell0 service over the fast cases")
     args = parser.parse_args()
-    cases = [run(cells=1, rate_hz=rate, duration_s=args.duration, mode=mode) for rate in args.rates for mode in args.modes]
-    results = {"cases": cases}
-    write_results("pipeline", results)
-    print(json.dumps(results, indent=2))
+    cases = []
+    for rate in args.rates:
+        for mode in args.modes:
+            fast = rate > 120
+            case = run(cells=1, rate_hz=rate, duration_s=args.fast_duration if fast else args.duration, mode=mode,
+                       floor=not args.no_floor, profile=args.profile if fast else None)
+            case["verdict"] = verdict(case)
+            print(json.dumps({k: case[k] for k in ("rate_hz", "mode", "end_to_end_ms", "floor_ms", "verdict")}),
+                  flush=True)
+            cases.append(case)
+    write_results("pipeline", {"cases": _merged(cases)})
+
+
+def _merged(cases: list[dict]) -> list[dict]:
+    """These cases, plus those of the previous results this run did not repeat (a quiet
+    rerun of one rate keeps the other; each case carries its own load average)."""
+    path = RESULTS_DIR / "pipeline.json"
+    previous = json.loads(path.read_text(encoding="utf-8"))["cases"] if path.exists() else []
+    ran = {(c["rate_hz"], c["mode"]) for c in cases}
+    kept = [c for c in previous if (c["rate_hz"], c["mode"]) not in ran]
+    return sorted(cases + kept, key=lambda c: (c["rate_hz"], c["mode"] != "peer"))
 
 
 if __name__ == "__main__":

@@ -4,17 +4,29 @@ Shared by ``bench_pipeline.py`` and ``bench_cells.py``. Latency is measured as a
 outside tool sees it: the arrival of each ``robot/command`` at this process minus its
 ``origin`` (the mocap frame's stamp); the floor is a source and four trivial relays on
 the same router in the same Zenoh mode (``relay_chain.py``), timed the same way, in the
-same run. Drops come from the services' own counters (stale, invalid, late ticks) and
-from gaps in the commands' sequence numbers.
+same run.
+
+Loss is proved two ways. End to end: every ``mocap/receiver`` frame stamped inside the
+measured window is looked up among the commands' ``origin``s (a frame with no command
+was lost somewhere), and the frames seen are compared with ``rate x duration`` (a
+shortfall is ticks the source skipped). Per stage: each service's ``stats/*`` counters
+are differenced between the window's start and end, and every counter that means an
+input was lost or a tick ran late is summed (``DROP_COUNTERS``); the counters that mean
+"nothing to do by design at a handover boundary" are reported apart (``BOUNDARY_COUNTERS``).
+Each process's CPU time over the window says where the cores went; ``profile`` samples
+one of cell0's services with py-spy for the whole window.
 """
 
 from __future__ import annotations
 
+import os
+import re
 import subprocess
 import sys
 import tempfile
 import threading
 import time
+from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -32,8 +44,15 @@ from services.cli.demo.cell import LocalCell  # noqa: E402
 SERVICES = ("mocap", "hsmm", "grip", "ik")
 RELAYS = 4
 WARMUP_S = 3.0
+SETTLE_S = 0.5  # commands of the window's last frames still arrive after it
 MODES = {"client": "zenoh/service.json5", "peer": "zenoh/service-peer.json5"}
-DROP_COUNTERS = ("dropped_stale", "dropped_invalid", "overruns")
+DROP_COUNTERS = ("dropped_stale", "dropped_invalid", "overruns", "held_stale_state", "stale_frames", "no_frame",
+                 "no_prediction")
+"""An input thrown away (stale, invalid, inbox full), a tick run late (a frame skipped), or no output for a frame."""
+BOUNDARY_COUNTERS = ("waiting_for_state", "from_previous_handover")
+"""By design at a handover start: inputs of the previous handover, and frames before the new one's first state."""
+CLOCK_TICKS = os.sysconf("SC_CLK_TCK")
+_FRAME = re.compile(r"^(.*) \((.*?)(?::\d+)?\)$")  # py-spy: "function (path/file.py:line)"
 
 
 def percentiles_ms(samples_s: list[float]) -> dict[str, float | None]:
@@ -46,14 +65,13 @@ def percentiles_ms(samples_s: list[float]) -> dict[str, float | None]:
 
 @dataclass
 class _CellSeen:
-    latencies_s: list[float] = field(default_factory=list)
-    commands: list[RobotCommand] = field(default_factory=list)
-    seqs: list[int] = field(default_factory=list)
+    frame_stamps: list[float] = field(default_factory=list)
+    commands: list[tuple[float, RobotCommand]] = field(default_factory=list)  # (arrival, message)
     stats: dict[str, dict[str, int]] = field(default_factory=dict)
 
 
 class Observer:
-    """One client session watching every cell's commands and stats, and the floor's end."""
+    """One client session watching every cell's frames, commands and stats, and the floor's end."""
 
     def __init__(self, endpoint: str, floor_key: str) -> None:
         self.session = open_client_session(BusConfig(connect=(endpoint,)))
@@ -63,6 +81,7 @@ class Observer:
         self.closed = False  # callbacks still in flight while closing return at once
         self._lock = threading.Lock()
         self._subscribers = [
+            self.session.declare_subscriber("handover/*/mocap/receiver", self._on_frame),
             self.session.declare_subscriber("handover/*/robot/command", self._on_command),
             self.session.declare_subscriber("handover/*/stats/*", self._on_stats),
             self.session.declare_subscriber(floor_key, self._on_floor),
@@ -71,17 +90,18 @@ class Observer:
     def _cell(self, key: str) -> _CellSeen:
         return self.cells.setdefault(key.split("/")[1], _CellSeen())
 
+    def _on_frame(self, sample) -> None:  # type: ignore[no-untyped-def]
+        if self.recording and not self.closed:
+            stamp = msgpack.unpackb(bytes(sample.payload))["stamp"]  # only the stamp: cheap at 1 kHz
+            with self._lock:
+                self._cell(str(sample.key_expr)).frame_stamps.append(stamp)
+
     def _on_command(self, sample) -> None:  # type: ignore[no-untyped-def]
         now_s = time.time()
-        if self.closed:
-            return
-        message = decode(RobotCommand, bytes(sample.payload))
-        with self._lock:
-            seen = self._cell(str(sample.key_expr))
-            seen.seqs.append(message.seq)
-            if self.recording:
-                seen.latencies_s.append(now_s - message.origin)
-                seen.commands.append(message)
+        if self.recording and not self.closed:
+            message = decode(RobotCommand, bytes(sample.payload))
+            with self._lock:
+                self._cell(str(sample.key_expr)).commands.append((now_s, message))
 
     def _on_stats(self, sample) -> None:  # type: ignore[no-untyped-def]
         if self.closed:
@@ -92,10 +112,14 @@ class Observer:
 
     def _on_floor(self, sample) -> None:  # type: ignore[no-untyped-def]
         now_s = time.time()
-        stamp = msgpack.unpackb(bytes(sample.payload))["stamp"]
         if self.recording:
+            stamp = msgpack.unpackb(bytes(sample.payload))["stamp"]
             with self._lock:
                 self.floor_s.append(now_s - stamp)
+
+    def stats_snapshot(self) -> dict[str, dict[str, dict[str, int]]]:
+        with self._lock:
+            return {cell: {service: dict(c) for service, c in seen.stats.items()} for cell, seen in self.cells.items()}
 
     def close(self) -> None:
         self.closed = True
@@ -112,23 +136,77 @@ def _start_floor(endpoint: str, mode: str, prefix: str, rate_hz: float) -> list[
     return relays + [subprocess.Popen([sys.executable, script, endpoint, mode, prefix, "source", str(rate_hz)])]
 
 
-def _drops(seen: _CellSeen) -> dict[str, int]:
-    """Every counter that says a frame, plan or command was lost or late, plus sequence gaps."""
-    totals = {name: sum(c.get(name, 0) for c in seen.stats.values()) for name in DROP_COUNTERS}
-    seqs = np.asarray(seen.seqs)
-    totals["command_seq_gaps"] = int(np.sum(np.maximum(np.diff(seqs) - 1, 0))) if len(seqs) > 1 else 0
-    return totals
+def cpu_seconds(pid: int) -> float:
+    """User + system CPU time of a process so far (/proc/PID/stat)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / CLOCK_TICKS
 
 
-def run(*, cells: int, rate_hz: float, duration_s: float, mode: str, startup_s: float = 90.0) -> dict[str, object]:
+def _counter_delta(before: dict[str, dict[str, int]], after: dict[str, dict[str, int]]) -> dict[str, dict[str, int]]:
+    return {service: {name: value - before.get(service, {}).get(name, 0) for name, value in counters.items()
+                      if value - before.get(service, {}).get(name, 0)}
+            for service, counters in sorted(after.items())}
+
+
+def _accounting(seen: _CellSeen, window: tuple[float, float], rate_hz: float, duration_s: float,
+                counters: dict[str, dict[str, int]]) -> dict[str, object]:
+    """Frames, commands and every loss counter of one cell over the measured window."""
+    start_s, end_s = window
+    frames = [s for s in seen.frame_stamps if start_s <= s <= end_s]
+    in_window = [(arrival, c) for arrival, c in seen.commands if start_s <= c.origin <= end_s]
+    origins = {c.origin for _, c in in_window}
+    seqs = np.asarray(sorted(c.seq for _, c in in_window))
+    return {
+        "frames_expected": int(round(rate_hz * duration_s)),
+        "frames_seen": len(frames),
+        "frames_without_command": sum(1 for s in frames if s not in origins),
+        "commands": len(in_window),
+        "command_seq_gaps": int(np.sum(np.maximum(np.diff(seqs) - 1, 0))) if len(seqs) > 1 else 0,
+        "latency_ms": percentiles_ms([arrival - c.origin for arrival, c in in_window]),
+        "drops": {name: sum(c.get(name, 0) for c in counters.values()) for name in DROP_COUNTERS},
+        "boundary": {name: sum(c.get(name, 0) for c in counters.values()) for name in BOUNDARY_COUNTERS},
+        "counters": counters,
+        "per_stage": stage_latencies(c for _, c in in_window),
+    }
+
+
+def _profile(pid: int, duration_s: float, out: Path) -> subprocess.Popen:
+    """py-spy sampling ``pid`` without pausing it, raw collapsed stacks into ``out``."""
+    py_spy = Path(sys.executable).parent / "py-spy"
+    return subprocess.Popen([str(py_spy), "record", "--pid", str(pid), "--duration", str(int(duration_s)),
+                             "--rate", "250", "--nonblocking", "--format", "raw", "--output", str(out)],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+
+def summarise_profile(collapsed: str, top: int = 12) -> dict[str, object]:
+    """Share of samples per function: self (the leaf) and inclusive (anywhere in the stack)."""
+    own: Counter[str] = Counter()
+    inclusive: Counter[str] = Counter()
+    total = 0
+    for line in collapsed.splitlines():
+        stack, _, count = line.rpartition(" ")
+        if not stack or not count.isdigit():
+            continue
+        frames = [_FRAME.sub(lambda m: f"{m[1]} ({Path(m[2]).name})", f) for f in stack.split(";")]
+        total += int(count)
+        own[frames[-1]] += int(count)
+        for name in set(frames):
+            inclusive[name] += int(count)
+    share = lambda c: {name: round(n / total, 3) for name, n in c.most_common(top)}  # noqa: E731
+    return {"samples": total, "self": share(own) if total else {}, "inclusive": share(inclusive) if total else {}}
+
+
+def run(*, cells: int, rate_hz: float, duration_s: float, mode: str, startup_s: float = 90.0,
+        floor: bool = True, profile: str | None = None) -> dict[str, object]:
     """Start ``cells`` full pipelines on one router, measure for ``duration_s`` after warm-up.
     Raises ``CellError`` when a service does not come up within ``startup_s``."""
     overrides = ("--set", f"control.rate_hz={rate_hz:g}", "--set", f"bus.zenoh_config={MODES[mode]}")
     with tempfile.TemporaryDirectory() as tmp:
         first = LocalCell(log_dir=Path(tmp) / "cell0", cell="cell0", extra_args=overrides)
         running = [first]
-        floor: list[subprocess.Popen] = []
+        relays: list[subprocess.Popen] = []
         observer = None
+        profiler = None
         try:
             first.start_router()
             running += [LocalCell(log_dir=Path(tmp) / f"cell{i}", cell=f"cell{i}", endpoint=first.endpoint,
@@ -143,37 +221,62 @@ def run(*, cells: int, rate_hz: float, duration_s: float, mode: str, startup_s: 
                 cell.start("sim")
             for cell in running:
                 cell.wait_until_alive(observer.session, ["sim"], timeout_s=startup_s)
-            floor = _start_floor(first.endpoint, mode, "bench/floor", rate_hz)
+            if floor:
+                relays = _start_floor(first.endpoint, mode, "bench/floor", rate_hz)
             time.sleep(WARMUP_S)
+            processes = {f"{cell.cell}/{name}": p for cell in running for name, p in cell.processes.items()}
+            processes |= {f"floor/{i}": p for i, p in enumerate(relays)}
+            cpu_before = {name: cpu_seconds(p.pid) for name, p in processes.items()}
+            cpu_before["observer"] = time.process_time()
+            stats_before = observer.stats_snapshot()
+            if profile is not None:
+                profiler = _profile(first.processes[profile].pid, duration_s, Path(tmp) / "profile.txt")
             observer.recording = True
-            started = time.monotonic()
+            window_start_s, started = time.time(), time.monotonic()
+            load_during = []
             while time.monotonic() - started < duration_s:
                 for cell in running:
                     cell.check_alive()
                 time.sleep(0.25)
+                if len(load_during) < (time.monotonic() - started) // 5:
+                    load_during.append(round(os.getloadavg()[0], 2))
+            window_end_s, elapsed_s = time.time(), time.monotonic() - started
+            cpu = {name: cpu_seconds(p.pid) - cpu_before[name] for name, p in processes.items()}
+            cpu["observer"] = time.process_time() - cpu_before["observer"]
+            time.sleep(SETTLE_S)
             observer.recording = False
             time.sleep(1.2)  # the last stats
+            stats_after = observer.stats_snapshot()
+            if profiler is not None:
+                profiler.wait(timeout=60)
+                profiled = summarise_profile((Path(tmp) / "profile.txt").read_text(errors="replace"))
         finally:
-            for process in floor:
+            for process in relays:
                 process.terminate()
-            for process in floor:
+            for process in relays:
                 process.wait(timeout=10)
+            if profiler is not None and profiler.poll() is None:
+                profiler.kill()
             for cell in reversed(running):
                 cell.stop(timeout_s=20.0)
             if observer is not None:
                 observer.close()
-    per_cell = {
-        name: {"commands": len(seen.commands), "latency_ms": percentiles_ms(seen.latencies_s),
-               "drops": _drops(seen), "per_stage": stage_latencies(seen.commands)}
-        for name, seen in sorted(observer.cells.items())
-    }
-    all_latencies = [s for seen in observer.cells.values() for s in seen.latencies_s]
-    end_to_end, floor_ms = percentiles_ms(all_latencies), percentiles_ms(observer.floor_s)
+    window = (window_start_s, window_end_s)
+    per_cell = {name: _accounting(seen, window, rate_hz, duration_s,
+                                  _counter_delta(stats_before.get(name, {}), stats_after.get(name, {})))
+                for name, seen in sorted(observer.cells.items())}
+    latencies = [arrival - c.origin for seen in observer.cells.values() for arrival, c in seen.commands
+                 if window_start_s <= c.origin <= window_end_s]
+    end_to_end, floor_ms = percentiles_ms(latencies), percentiles_ms(observer.floor_s)
     ratio = (end_to_end["p99"] / floor_ms["p99"]) if end_to_end["p99"] and floor_ms["p99"] else None
-    return {
+    result: dict[str, object] = {
         "cells": cells, "rate_hz": rate_hz, "duration_s": duration_s, "mode": mode,
-        "end_to_end_ms": end_to_end, "floor_ms": floor_ms, "floor_relays": RELAYS,
+        "load_average_during": load_during,
+        "end_to_end_ms": end_to_end, "floor_ms": floor_ms if floor else None, "floor_relays": RELAYS if floor else 0,
         "ratio_p99_end_to_end_over_floor": None if ratio is None else round(ratio, 2),
-        "expected_commands_per_cell": int(rate_hz * duration_s),
+        "cpu_percent_of_one_core": {name: round(100 * s / elapsed_s, 1) for name, s in sorted(cpu.items())},
         "per_cell": per_cell,
     }
+    if profile is not None:
+        result["profile"] = {"service": f"cell0/{profile}", "py_spy_rate_hz": 250, **profiled}
+    return result

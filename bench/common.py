@@ -27,8 +27,14 @@ def cpu_model() -> str:
     return platform.processor()
 
 
+def load_average() -> list[float]:
+    """1, 5 and 15 minute load averages: timings taken with load near the core count are upper bounds."""
+    return [round(x, 2) for x in os.getloadavg()]
+
+
 def machine_info() -> dict[str, object]:
     return {
+        "load_average_at_write": load_average(),
         "platform": platform.platform(),
         "python": platform.python_version(),
         "cpu": cpu_model(),

@@ -1,0 +1,121 @@
+"""README "Measured" rows of the real-time benches, regenerated from their JSON results.
+
+Only these rows are touched (found by their first cell; a missing one is added after the
+end-to-end row), so the other benches' rows stay as their owners wrote them.
+Usage: python bench/readme_rows.py [--write]   (without --write: print the rows)
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from collections.abc import Callable
+from pathlib import Path
+
+from common import RESULTS_DIR
+
+README = Path(__file__).resolve().parents[1] / "README.md"
+END_TO_END = "mocap → `robot/command`, all services + sim, 120 Hz (p50 / p99)"
+
+
+def _load(name: str) -> dict:
+    return json.loads((RESULTS_DIR / f"{name}.json").read_text(encoding="utf-8"))
+
+
+def _loads(*values: list[float]) -> str:
+    flat = [v for value in values for v in value]
+    return f"{min(flat):g}-{max(flat):g}" if flat else "?"
+
+
+def _ms(pair: dict) -> str:
+    return f"{pair['p50']:g} / {pair['p99']:g} ms"
+
+
+def startup() -> str:
+    data = _load("startup")
+    services = data["services"]
+    figures = ", ".join(f"{name} {row['launch_to_token_ms']['p50'] / 1e3:.2f} / {row['launch_to_token_ms']['max'] / 1e3:.2f}"
+                        for name, row in services.items() if name != "floor")
+    load = _loads(data["load_average"]["before"][:1], data["load_average"]["after"][:1])
+    return (f"| service start-up: launch → liveliness token on a loopback router (p50 / max of {data['repeat']}, s) | "
+            f"{figures}; a bare peer process (interpreter, zenoh, one token) "
+            f"{services['floor']['launch_to_token_ms']['p50'] / 1e3:.2f}; target {data['target_ms'] / 1e3:g} s; "
+            f"load average {load} | `bench/bench_startup.py` |")
+
+
+def _slow(case: dict) -> str:
+    return (f"{case['mode']} {_ms(case['end_to_end_ms'])} beside a 4-relay floor of {_ms(case['floor_ms'])} "
+            f"(p99 ratio {case['ratio_p99_end_to_end_over_floor']})")
+
+
+def pipeline() -> str:
+    cases = [c for c in _load("pipeline")["cases"] if c["rate_hz"] <= 120]
+    lost = sum(c["verdict"]["frames_without_command"] + c["verdict"]["drops"] for c in cases)
+    return (f"| {END_TO_END} | {'; '.join(_slow(c) for c in cases)}; {lost} frames lost or dropped; load average "
+            f"{_loads(*(c['load_average_during'] for c in cases))}, see docs/latency.md | `bench/bench_pipeline.py` |")
+
+
+def _fast(case: dict) -> str:
+    cell, verdict = case["per_cell"]["cell0"], case["verdict"]
+    cpu = sum(case["cpu_percent_of_one_core"].values())
+    return (f"{case['mode']}: {cell['frames_seen']} of {cell['frames_expected']} frames sent, "
+            f"{verdict['frames_without_command']} of those without a command, {verdict['stage_drops']} stage drops "
+            f"({', '.join(f'{k} {v}' for k, v in cell['drops'].items() if v) or 'none'}), p99 {verdict['p99_ms']:g} ms; "
+            f"all processes {cpu:.0f}% of one core")
+
+
+def pipeline_fast() -> str:
+    cases = [c for c in _load("pipeline")["cases"] if c["rate_hz"] > 120]
+    rate = cases[0]["rate_hz"] if cases else 1000
+    return (f"| the same at {rate:g} Hz for {cases[0]['duration_s']:g} s (target: no frame lost, p99 ≤ 1 frame) | "
+            f"{'; '.join(_fast(c) for c in cases)}; load average {_loads(*(c['load_average_during'] for c in cases))}; "
+            f"CPU-bound, see docs/latency.md | `bench/bench_pipeline.py` |")
+
+
+def cells() -> str:
+    data = _load("cells")
+    parts = []
+    for row in data["rows"]:
+        if "failed" in row:
+            parts.append(f"{row['cells']}: did not start ({row['failed']})")
+            continue
+        lost = row["frames_without_command"] + sum(row["drops_total"].values())
+        parts.append(f"{row['cells']}: {_ms(row['end_to_end_ms'])}, {lost} lost/dropped")
+    load = _loads(*(row.get("load_average_during", []) for row in data["rows"]))
+    return (f"| N full cells on one router, {data['rate_hz']:g} Hz, {data['mode']} (p50 / p99 end to end) | "
+            f"{'; '.join(parts)}; load average {load}; limited by the two cores, see docs/topology.md | "
+            f"`bench/bench_cells.py` |")
+
+
+ROWS: list[Callable[[], str]] = [pipeline, pipeline_fast, cells, startup]
+
+
+def _first_cell(row: str) -> str:
+    return row.split(" | ", 1)[0]
+
+
+def write(rows: list[str]) -> None:
+    lines = README.read_text(encoding="utf-8").splitlines()
+    anchor = next(i for i, line in enumerate(lines) if line.startswith(f"| {END_TO_END} |"))
+    for row in rows:
+        at = [i for i, line in enumerate(lines) if _first_cell(line) == _first_cell(row)]
+        if at:
+            lines[at[0]] = row
+        else:
+            anchor += 1
+            lines.insert(anchor, row)
+    README.write_text("\n".join(lines) + "\n", encoding="utf-8")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--write", action="store_true", help="replace the rows in README.md")
+    args = parser.parse_args()
+    rows = [render() for render in ROWS]
+    if args.write:
+        write(rows)
+    print("\n".join(rows))
+
+
+if __name__ == "__main__":
+    main()
