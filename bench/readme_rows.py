@@ -28,7 +28,7 @@ def _loads(*values: list[float]) -> str:
 
 
 def _ms(pair: dict) -> str:
-    return f"{pair['p50']:g} / {pair['p99']:g} ms"
+    return f"{pair['p50']:.1f} / {pair['p99']:.1f} ms"
 
 
 def startup() -> str:
@@ -50,8 +50,11 @@ def _slow(case: dict) -> str:
 
 def pipeline() -> str:
     cases = [c for c in _load("pipeline")["cases"] if c["rate_hz"] <= 120]
-    lost = sum(c["verdict"]["frames_without_command"] + c["verdict"]["drops"] for c in cases)
-    return (f"| {END_TO_END} | {'; '.join(_slow(c) for c in cases)}; {lost} frames lost or dropped; load average "
+    lost = sum(c["verdict"]["frames_without_command"] for c in cases)
+    moot = sum(c["verdict"]["at_handover_starts"] for c in cases)
+    drops = sum(c["verdict"]["drops"] for c in cases)
+    return (f"| {END_TO_END} | {'; '.join(_slow(c) for c in cases)}; {lost} frames without a command "
+            f"({moot} inputs moot at handover starts), {drops} stage drops; load average "
             f"{_loads(*(c['load_average_during'] for c in cases))}, see docs/latency.md | `bench/bench_pipeline.py` |")
 
 
@@ -60,7 +63,7 @@ def _fast(case: dict) -> str:
     cpu = sum(case["cpu_percent_of_one_core"].values())
     return (f"{case['mode']}: {cell['frames_seen']} of {cell['frames_expected']} frames sent, "
             f"{verdict['frames_without_command']} of those without a command, {verdict['stage_drops']} stage drops "
-            f"({', '.join(f'{k} {v}' for k, v in cell['drops'].items() if v) or 'none'}), p99 {verdict['p99_ms']:g} ms; "
+            f"({', '.join(f'{k} {v}' for k, v in cell['drops'].items() if v) or 'none'}), p99 {verdict['p99_ms']:.0f} ms; "
             f"all processes {cpu:.0f}% of one core")
 
 
@@ -83,7 +86,7 @@ def cells() -> str:
         parts.append(f"{row['cells']}: {_ms(row['end_to_end_ms'])}, {lost} lost/dropped")
     load = _loads(*(row.get("load_average_during", []) for row in data["rows"]))
     return (f"| N full cells on one router, {data['rate_hz']:g} Hz, {data['mode']} (p50 / p99 end to end) | "
-            f"{'; '.join(parts)}; load average {load}; limited by the two cores, see docs/topology.md | "
+            f"{'; '.join(parts)}; load average {load}; CPU-bound from 2 cells on, see docs/latency.md | "
             f"`bench/bench_cells.py` |")
 
 
