@@ -52,6 +52,7 @@ DROP_COUNTERS = ("dropped_stale", "dropped_invalid", "overruns", "held_stale_sta
 BOUNDARY_COUNTERS = ("waiting_for_state", "from_previous_handover")
 """By design at a handover start: inputs of the previous handover, and frames before the new one's first state."""
 CLOCK_TICKS = os.sysconf("SC_CLK_TCK")
+PY_SPY = Path(sys.executable).parent / "py-spy"  # optional: not a project dependency
 _FRAME = re.compile(r"^(.*) \((.*?)(?::\d+)?\)$")  # py-spy: "function (path/file.py:line)"
 
 
@@ -172,8 +173,7 @@ def _accounting(seen: _CellSeen, window: tuple[float, float], rate_hz: float, du
 
 def _profile(pid: int, duration_s: float, out: Path) -> subprocess.Popen:
     """py-spy sampling ``pid`` without pausing it, raw collapsed stacks into ``out``."""
-    py_spy = Path(sys.executable).parent / "py-spy"
-    return subprocess.Popen([str(py_spy), "record", "--pid", str(pid), "--duration", str(int(duration_s)),
+    return subprocess.Popen([str(PY_SPY), "record", "--pid", str(pid), "--duration", str(int(duration_s)),
                              "--rate", "250", "--nonblocking", "--format", "raw", "--output", str(out)],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
@@ -229,7 +229,7 @@ def run(*, cells: int, rate_hz: float, duration_s: float, mode: str, startup_s: 
             cpu_before = {name: cpu_seconds(p.pid) for name, p in processes.items()}
             cpu_before["observer"] = time.process_time()
             stats_before = observer.stats_snapshot()
-            if profile is not None:
+            if profile is not None and PY_SPY.exists():
                 profiler = _profile(first.processes[profile].pid, duration_s, Path(tmp) / "profile.txt")
             observer.recording = True
             window_start_s, started = time.time(), time.monotonic()
@@ -277,6 +277,8 @@ def run(*, cells: int, rate_hz: float, duration_s: float, mode: str, startup_s: 
         "cpu_percent_of_one_core": {name: round(100 * s / elapsed_s, 1) for name, s in sorted(cpu.items())},
         "per_cell": per_cell,
     }
-    if profile is not None:
+    if profiler is not None:
         result["profile"] = {"service": f"cell0/{profile}", "py_spy_rate_hz": 250, **profiled}
+    elif profile is not None:
+        result["profile"] = {"service": f"cell0/{profile}", "missing": f"{PY_SPY} (pip install py-spy)"}
     return result
