@@ -4,7 +4,9 @@ With real arms there is no physics engine to say who holds the object. The robot
 holds come from the grippers (a Franka Hand reports whether its last grasp holds
 something); the receiver's from the mocap: a tracked hand within ``touch_m`` of the
 object's box holds it. The object is where mocap tracks it when it is tracked, else
-between the gripping hands while the robot holds it, else, once the receiver held it
+held rigidly by the gripping hands while the robot holds it (between both; when one hand
+lets go first, the two hands' reports arrive apart, it keeps its place on the other one
+rather than jumping to that hand's TCP), else, once the receiver held it
 with both hands when the robot let go, carried by the receiver's hands (a person who
 has taken the object keeps it, as in the simulated cell), else where it was last seen.
 It is never reported dropped (nothing here can tell). The snapshot has the simulator's shape (``SimState``), so the
@@ -57,6 +59,8 @@ class CellObserver:
         self.obj = obj
         self._half = np.array(obj.half_extents_m)
         self._object_m: np.ndarray | None = None
+        self._gripped_by: tuple[bool, bool] = (False, False)  # the hands the grip offset is measured from
+        self._grip_offset_m = np.zeros(3)  # object - gripping TCPs' midpoint
         self._carried_offset_m: np.ndarray | None = None  # object - receiver hands' midpoint
         self._receiver_held = False
 
@@ -64,19 +68,23 @@ class CellObserver:
                 tracked_object_m: np.ndarray | None = None) -> SimState:
         """The snapshot for this read; ``receiver`` is the newest mocap (left, right) hands."""
         tcp = [T[:3, 3].copy() for T in measured.T_world_tcp]
-        robot_holds = any(measured.grasped)
+        grasped = (bool(measured.grasped[0]), bool(measured.grasped[1]))
+        robot_holds = any(grasped)
         middle = None if receiver is None else 0.5 * (np.asarray(receiver[0]) + np.asarray(receiver[1]))
         if robot_holds:
             self._carried_offset_m = None
         if tracked_object_m is not None:
             self._object_m = np.asarray(tracked_object_m, dtype=float)
         elif robot_holds:
-            gripping = [p for p, held in zip(tcp, measured.grasped) if held]
-            self._object_m = np.mean(gripping, axis=0)
+            gripping = np.mean([p for p, held in zip(tcp, grasped) if held], axis=0)
+            if grasped != self._gripped_by:  # a hand took hold or let go: the object stays put
+                self._grip_offset_m = np.zeros(3) if self._object_m is None else self._object_m - gripping
+            self._object_m = gripping + self._grip_offset_m
         elif self._carried_offset_m is not None and middle is not None:
             self._object_m = middle + self._carried_offset_m
         elif self._object_m is None:
             self._object_m = 0.5 * (tcp[0] + tcp[1])
+        self._gripped_by = grasped
         receiver_holds = (False, False)
         if receiver is not None:
             receiver_holds = tuple(
@@ -97,7 +105,7 @@ class CellObserver:
             gripper=np.asarray(measured.gripper_m, dtype=float).copy(),
             object_pos_m=self._object_m.copy(),
             object_quat_wxyz=_IDENTITY_WXYZ.copy(),
-            object_held_by_robot=(bool(measured.grasped[0]), bool(measured.grasped[1])),
+            object_held_by_robot=grasped,
             object_held_by_receiver=(bool(receiver_holds[0]), bool(receiver_holds[1])),
             object_dropped=False,
             grip_width_m=float(np.linalg.norm(tcp[0] - tcp[1])),

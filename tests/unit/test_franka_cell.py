@@ -134,6 +134,27 @@ def test_holds_come_from_the_hands_and_the_mocap_and_the_object_follows_who_hold
     assert point_box_distance_m(np.array([0.0, 0.0, 2.0]), np.zeros(3), np.ones(3)) == pytest.approx(1.0)
 
 
+
+def test_a_hand_that_lets_go_first_leaves_the_object_in_place_and_the_receiver_takes_it_over():
+    """The two hands report apart: for a read or two one still grips after the other let go.
+    The object must not jump to the gripping hand's TCP (it did: 0.1 m sideways, out of the
+    receiver's reach, so the handover timed out on franky-sim)."""
+    book = get_object("book")
+    observer = CellObserver(book, touch_m=0.05)
+    left, right = np.array([0.3, 0.11, 1.0]), np.array([0.3, -0.11, 1.0])
+    near_face = book.half_extents_m[0] + 0.03
+    touching = (np.array([0.3 + near_face, 0.05, 1.0]), np.array([0.3 + near_face, -0.05, 1.0]))
+    observer.observe(_measured(left, right, (True, True)), touching)
+    observer.observe(_measured(left, right, (True, False)), touching)
+    one_left = observer.observe(_measured(left + [0.01, 0, 0], right, (True, False)), touching)
+    np.testing.assert_allclose(one_left.object_pos_m, [0.31, 0.0, 1.0])  # in place, moving with the left hand
+    assert one_left.object_held_by_receiver == (True, True)
+    released = observer.observe(_measured(left, right, (False, False)), touching)
+    assert released.receiver_holds and not released.robot_holds
+    away = observer.observe(_measured(left, right, (False, False)), (touching[0] + [0.3, 0, 0],
+                                                                     touching[1] + [0.3, 0, 0]))
+    np.testing.assert_allclose(away.object_pos_m, [0.61, 0.0, 1.0])  # taken over: it goes with the hands
+
 def test_the_cell_arms_then_hands_over_then_arms_the_next_object():
     posture = {"book": np.full(14, 0.1), "stool": np.full(14, -0.1)}
     episodes = CellEpisodes(EpisodeConfig(objects=("book", "stool"), timeout_s=5.0),
