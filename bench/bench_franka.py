@@ -112,13 +112,14 @@ def run_direct(seconds: float, joint_motion: bool) -> dict:
 
 
 def run_driver(seconds: float) -> dict:
-    from services.franka.arm import ArmLink
+    from services.franka.arm import ArmLink, CellStream
     from shared.franka import FrankaConfig
     from shared.robot.franka_limits import FrankaModel, for_model
 
     config = FrankaConfig(left_host=HOST, right_host="127.0.0.31", rate_hz=RATE_HZ)
     with Sim() as sim:
-        arm = ArmLink("left", HOST, FrankaModel.FR3, for_model("fr3"), config, lambda kind, detail: None)
+        stream = CellStream(for_model("fr3"), config, arms=1)
+        arm = ArmLink("left", HOST, FrankaModel.FR3, for_model("fr3"), config, lambda kind, detail: None, stream, 0)
         stop = threading.Event()
         thread = threading.Thread(target=arm.run, args=(stop,), daemon=True)
         thread.start()
@@ -133,7 +134,7 @@ def run_driver(seconds: float) -> dict:
 
         def cycle(t: float) -> None:
             if t >= bus["next"]:  # the bus delivers targets at 50 Hz
-                arm.offer(_wave(q0, t)[0], time.monotonic())
+                stream.offer(_wave(q0, t)[0], time.monotonic())
                 bus["next"] += 0.02
             log.append((t, None, arm.reading().q))
 

@@ -2,7 +2,8 @@
 
 ``robot/command`` in, streamed to each arm through its own franky connection
 (``services.franka.arm``) under the driver's own limits and watchdog
-(``shared.franka.ArmLimiter``); ``robot/state`` out at the control rate from the
+(``shared.franka.ArmLimiter``: one reference for both arms, so any slow-down acts on
+both alike and the hands keep their distance); ``robot/state`` out at the control rate from the
 *measured* joints, the TCPs through the cell's kinematic model, the hands' widths,
 and holds from the hands and the mocap (``shared.franka.CellObserver``). Like
 ``sim`` it runs the handovers: it arms the cell (holding posture, hands closed),
@@ -40,7 +41,7 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
 
     import numpy as np
 
-    from services.franka.arm import ArmLink, HandLink
+    from services.franka.arm import ArmLink, CellStream, HandLink
     from services.franka.cell import holding_postures, tcp_poses
     from services.sim.adapter import state_message
     from shared.config import section
@@ -70,7 +71,9 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
     observer = CellObserver(episodes.obj, touch_m=config.receiver_touch_m)
     reports: queue.Queue[tuple[str, dict]] = queue.Queue()
     report = lambda kind, detail: reports.put((kind, detail))  # noqa: E731 (called from the arm threads)
-    arms = {side: ArmLink(side, hosts[side], model, for_model(model), config, report) for side in SIDES}
+    stream = CellStream(for_model(model), config, arms=len(SIDES))
+    arms = {side: ArmLink(side, hosts[side], model, for_model(model), config, report, stream, index)
+            for index, side in enumerate(SIDES)}
     hands = {side: HandLink(side, hosts[side], config, report) for side in SIDES}
     stop = threading.Event()
     threads = [threading.Thread(target=link.run, args=(stop,), name=f"franka-{kind}-{side}", daemon=True)
@@ -99,10 +102,9 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
                             if not gate.admits(message):
                                 node.counters.add("from_previous_handover")
                                 continue
-                            now_s = time.monotonic()
+                            if not stream.offer(q, time.monotonic()):
+                                node.counters.add("not_connected")
                             for i, side in enumerate(SIDES):
-                                if not arms[side].offer(q[7 * i: 7 * i + 7], now_s):
-                                    node.counters.add(f"{side}_not_connected")
                                 hands[side].target(gripper[i])
                         case RobotCommand():
                             node.counters.add("ignored_while_arming")
@@ -113,9 +115,8 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
                 if any(arm.fault for arm in arms.values()):
                     break
                 if episodes.phase is CellPhase.ARMING:
-                    now_s = time.monotonic()
-                    for i, side in enumerate(SIDES):
-                        arms[side].offer(episodes.target_q[7 * i: 7 * i + 7], now_s)
+                    stream.offer(episodes.target_q, time.monotonic())
+                    for side in SIDES:
                         hands[side].target(closed_m)
                 readings = [arms[s].reading() for s in SIDES]
                 hand_readings = [hands[s].reading() for s in SIDES]

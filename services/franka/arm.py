@@ -1,7 +1,8 @@
 """One arm's franky connections: the joint stream and the hand, each in its own thread.
 
 The thin I/O around the pure steps (``ArmLimiter``, ``GripperCommander``): read the
-measured state, step the limiter, stream ``JointVelocityMotion(velocity, short
+measured state, step the limiter (one for the cell, shared by the arms' threads:
+``CellStream``; a slow-down acts on both arms alike), stream ``JointVelocityMotion(velocity, short
 duration, asynchronous=True)`` (a velocity feed-forward plus a position correction:
 it tracks within milliseconds; re-targeting a ``JointMotion`` every cycle lags by
 tens to hundreds of ms). Any franky error ends the connection: it is reported,
@@ -61,28 +62,72 @@ class _Backoff:
 
 
 def connected_limits(robot, model: FrankaModel, table: FrankaLimits) -> FrankaLimits:
-    """The table's limits, narrowed by what the connected robot says (its URDF and
-    franky's velocity limit); ConfigError when the robot is another model."""
+    """The configured model's limits (``table``, Franka's datasheet), narrowed by what the
+    connected robot serves (its URDF) and by franky's own caps; ConfigError when the robot
+    is another model. franky 2.0 caps joint velocity, acceleration and jerk at the Panda's
+    whatever the arm (it reports them as the robot's limits, and refuses values above
+    them), so on an FR3 its velocity cap (2.175/2.61 rad/s) and its j2 acceleration cap
+    (7.5 rad/s^2) bind, the FR3's own acceleration (10 rad/s^2) and jerk elsewhere. franky's
+    motion generator is then set to exactly these limits, so it never shapes one joint
+    differently from the driver's reference (a joint clipped alone bends the hands' path)."""
     urdf = parse_arm_urdf(robot.model_urdf)
     if urdf.model is not None and urdf.model is not model:
         raise ConfigError(f"the arm at {robot.fci_hostname} is a {urdf.model.value}, but robot.model is "
                           f"{model.value}: set robot.model so kinematics and limits match the arm")
-    return table.narrowed(lower=urdf.lower, upper=urdf.upper,
-                          velocity=np.minimum(urdf.velocity, np.asarray(robot.joint_velocity_limit.get())))
+    limits = table.narrowed(lower=urdf.lower, upper=urdf.upper,
+                            velocity=np.minimum(urdf.velocity, np.asarray(robot.joint_velocity_limit.get())),
+                            acceleration=np.asarray(robot.joint_acceleration_limit.get()),
+                            jerk=np.asarray(robot.joint_jerk_limit.get()))
+    robot.joint_velocity_limit.set(limits.velocity_rad_s)
+    robot.joint_acceleration_limit.set(limits.acceleration_rad_s2)
+    robot.joint_jerk_limit.set(limits.jerk_rad_s3)
+    return limits
+
+
+class CellStream:
+    """The cell's one ``ArmLimiter`` (every arm on one reference and timeline) behind a lock:
+    the bus side offers whole commands, each arm's thread steps its own arm."""
+
+    def __init__(self, limits: FrankaLimits, config: FrankaConfig, arms: int) -> None:
+        self._lock = threading.Lock()
+        self.limiter = ArmLimiter(limits, config.limiter, arms=arms)
+
+    def offer(self, target: object, received_s: float) -> bool:
+        """A new joint target (7 per arm), from any thread; False while an arm is not seeded."""
+        with self._lock:
+            return self.limiter.command(target, received_s)
+
+    def counts(self, arm: int) -> LimiterCounts:
+        return self.limiter.counts[arm]
+
+    def seed(self, arm: int, q: np.ndarray, now_s: float, limits: FrankaLimits) -> None:
+        with self._lock:
+            self.limiter.reset(q, now_s, arm=arm, limits=limits)
+
+    def lose(self, arm: int) -> None:
+        with self._lock:
+            self.limiter.lose(arm)
+
+    def step(self, arm: int, now_s: float, q: np.ndarray) -> Setpoint:
+        with self._lock:
+            return self.limiter.step(now_s, q, arm=arm)
+
+    def release(self) -> None:
+        with self._lock:
+            self.limiter.release()
 
 
 class ArmLink:
-    """The joint stream of one arm (``run`` is the thread's body)."""
+    """The joint stream of one arm (``run`` is the thread's body), arm ``index`` of ``stream``."""
 
     def __init__(self, side: str, host: str, model: FrankaModel, limits: FrankaLimits,
-                 config: FrankaConfig, report: Report) -> None:
+                 config: FrankaConfig, report: Report, stream: CellStream, index: int) -> None:
         self.side, self.host, self.model = side, host, model
         self.config = config
         self._table = limits
         self._report = report
-        self._lock = threading.Lock()
-        self.counts = LimiterCounts()
-        self.limiter = ArmLimiter(limits, config.limiter, self.counts)
+        self._stream = stream
+        self._index = index
         self._reading: ArmReading | None = None
         self.connected = threading.Event()
         self.fault: Exception | None = None
@@ -90,10 +135,9 @@ class ArmLink:
         self.cpu_s = 0.0  # CPU time of this arm's stream thread [s]
         self._cpu0_s = 0.0
 
-    def offer(self, target: object, received_s: float) -> bool:
-        """A new joint target (7,) for this arm, from any thread."""
-        with self._lock:
-            return self.limiter.command(target, received_s) if self.limiter.seeded else False
+    @property
+    def counts(self) -> LimiterCounts:
+        return self._stream.counts(self._index)
 
     def reading(self) -> ArmReading | None:
         """The newest measurement, or None while disconnected."""
@@ -115,7 +159,7 @@ class ArmLink:
                 self._report("franka_connection", {"arm": self.side, "host": self.host, "connected": True,
                                                    "attempts": backoff.attempts})
                 backoff.succeeded()
-                self._stream(robot, stop, franky)
+                self._stream_to(robot, stop, franky)
             except ConfigError as error:
                 self.fault = error
                 self._report("franka_fault", {"arm": self.side, "error": str(error)})
@@ -123,6 +167,7 @@ class ArmLink:
             except Exception as error:  # franky raises its own types, all plain Exceptions
                 was_connected = self.connected.is_set()
                 self.connected.clear()
+                self._stream.lose(self._index)
                 delay_s = backoff.failed()
                 if was_connected or backoff.attempts == 1:
                     LOG.warning("%s arm at %s: %s; retrying every %.1f-%.1f s", self.side, self.host,
@@ -133,14 +178,11 @@ class ArmLink:
         self.connected.clear()
 
     def _seed(self, robot, limits: FrankaLimits) -> None:
-        state = robot.state
-        with self._lock:
-            self.limiter = ArmLimiter(limits, self.config.limiter, self.counts)
-            self.limiter.reset(np.array(state.q), time.monotonic())
-            self._reading = None
+        self._reading = None
+        self._stream.seed(self._index, np.array(robot.state.q), time.monotonic(), limits)
         self.connected.set()
 
-    def _stream(self, robot, stop: threading.Event, franky) -> None:
+    def _stream_to(self, robot, stop: threading.Event, franky) -> None:
         duration = franky.Duration(max(1, round(1000 * self.config.motion_duration_s)))
         period_s = self.config.period_s
         deadline_s = time.monotonic()
@@ -148,8 +190,7 @@ class ArmLink:
             state = robot.state
             q, dq = np.array(state.q), np.array(state.dq)
             now_s = time.monotonic()
-            with self._lock:
-                setpoint = self.limiter.step(now_s, q)
+            setpoint = self._stream.step(self._index, now_s, q)
             robot.move(franky.JointVelocityMotion(setpoint.velocity, duration=duration), asynchronous=True)
             self._reading = ArmReading(now_s, q, dq, setpoint)
             self.cpu_s = time.thread_time() - self._cpu0_s
@@ -164,13 +205,11 @@ class ArmLink:
 
     def _brake(self, robot, franky, duration) -> None:
         """On shutdown: let the limiter bring the arm to rest, then end the motion."""
-        with self._lock:
-            self.limiter.release()
+        self._stream.release()
         deadline_s = time.monotonic() + _BRAKE_S
         while time.monotonic() < deadline_s:
             q = np.array(robot.state.q)
-            with self._lock:
-                setpoint = self.limiter.step(time.monotonic(), q)
+            setpoint = self._stream.step(self._index, time.monotonic(), q)
             robot.move(franky.JointVelocityMotion(setpoint.velocity, duration=duration), asynchronous=True)
             if setpoint.stopped:
                 break

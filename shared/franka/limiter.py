@@ -1,10 +1,17 @@
-"""One arm's safe joint stream: the latest command and the time in, a per-cycle setpoint out.
+"""The arms' safe joint stream: the latest command and the time in, a per-cycle setpoint out.
 
 The robot is where harm happens, so the driver trusts nothing the bus sends. Each
 cycle this step moves a *reference* (position and velocity per joint) toward the
 newest command target, within the model's position, velocity and acceleration limits,
 and turns it into the joint velocity franky streams: the reference's velocity plus a
 position correction toward it (``gain_per_s``), clipped to the velocity limits again.
+
+One reference holds every arm it drives (the cell: both), on one timeline, and each
+bound acts on it as *one* scale factor for all joints, never joint by joint: the IK's
+command keeps the hands' distance (the grip), and a slow-down that clipped one joint,
+or one arm, and not the others would bend the path and squeeze or stretch the object
+(per-joint clipping at 120 Hz did: 7-19 mm of grip width error with ideal arms). Scaled
+alike, the reference stays on the commanded path, only later.
 
 - Position: targets outside the joint range are clipped (``clipped_position``); the
   reference also brakes so that it can stop at the range's edge at the acceleration limit.
@@ -16,18 +23,20 @@ position correction toward it (``gain_per_s``), clipped to the velocity limits a
 - Watchdog: a command older than ``watchdog_s`` is no longer followed; the reference
   decelerates to rest at the acceleration limit and holds (``stopped``). The next fresh
   command resumes from where the reference is, at rest: no jump.
-- Reconnect: ``reset(q_measured, now_s)`` re-seeds the reference at the measured q, at
-  rest, and forgets every command received before ``now_s``: a target from before a
-  lost connection is never sent after it.
+- Reconnect: ``reset(q_measured, now_s, arm=i)`` re-seeds arm i's reference at its
+  measured q, at rest, and forgets every command received before ``now_s``: a target
+  from before a lost connection is never sent after it. While an arm is lost
+  (``lose``) no arm follows the stream: the others come to rest and hold (two hands
+  hold one object).
 
 Pure and bus-free: the franky adapter calls ``command`` when a message arrives and
-``step`` once per cycle; tests drive it with made-up times.
+``step`` once per cycle and arm; tests drive it with made-up times.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -106,24 +115,29 @@ class LimiterCounts:
 class _Command:
     target: np.ndarray
     received_s: float
-    velocity: np.ndarray = field(default_factory=lambda: np.zeros(ARM_JOINTS))
+    velocity: np.ndarray
     estimated: bool = False  # velocity measured from two commands (not assumed 0 at a start)
 
 
 class ArmLimiter:
-    """The safe stream of one arm; see the module docstring."""
+    """The safe stream of ``arms`` arms (7 joints each) on one reference; see the module docstring."""
 
     def __init__(self, limits: FrankaLimits, config: LimiterConfig = LimiterConfig(),
-                 counts: LimiterCounts | None = None) -> None:
+                 counts: list[LimiterCounts] | None = None, *, arms: int = 1) -> None:
+        if arms < 1 or (counts is not None and len(counts) != arms):
+            raise ConfigError(f"ArmLimiter needs arms >= 1 and one LimiterCounts per arm, got {arms}, {counts!r}")
         self.limits = limits
         self.config = config
-        self._lower, self._upper = limits.array("lower_rad"), limits.array("upper_rad")
-        self._v_max = limits.array("velocity_rad_s") * config.velocity_scale
-        self._a_max = limits.array("acceleration_rad_s2") * config.acceleration_scale
-        self._v_stream_max = limits.array("velocity_rad_s")
-        self.counts = counts if counts is not None else LimiterCounts()
-        self._q: np.ndarray | None = None
-        self._v = np.zeros(ARM_JOINTS)
+        self.arms = arms
+        self._n = ARM_JOINTS * arms
+        self._lower, self._upper = (np.tile(limits.array(name), arms) for name in ("lower_rad", "upper_rad"))
+        self._v_stream_max = np.tile(limits.array("velocity_rad_s"), arms)
+        self._v_max = self._v_stream_max * config.velocity_scale
+        self._a_max = np.tile(limits.array("acceleration_rad_s2"), arms) * config.acceleration_scale
+        self.counts = counts if counts is not None else [LimiterCounts() for _ in range(arms)]
+        self._q = np.zeros(self._n)
+        self._v = np.zeros(self._n)
+        self._seeded = [False] * arms
         self._last_s: float | None = None
         self._valid_after_s = -math.inf
         self._command: _Command | None = None
@@ -133,46 +147,62 @@ class ArmLimiter:
 
     @property
     def seeded(self) -> bool:
-        """Whether ``reset`` has given the reference a measured starting point."""
-        return self._q is not None
+        """Whether ``reset`` has given every arm's reference a measured starting point."""
+        return all(self._seeded)
 
     @property
     def stopped(self) -> bool:
         return self._stopped
 
-    def reset(self, q_measured: np.ndarray, now_s: float) -> None:
-        """Start from the measured q at rest, ignoring every command received before ``now_s``."""
-        q = _finite(q_measured)
+    def reset(self, q_measured: np.ndarray, now_s: float, *, arm: int = 0,
+              limits: FrankaLimits | None = None) -> None:
+        """Start arm ``arm`` from its measured q at rest (within ``limits``, the connected
+        robot's, if given), ignoring every command received before ``now_s``."""
+        q = _finite(q_measured, ARM_JOINTS)
         if q is None:
             raise ConfigError(f"ArmLimiter.reset needs {ARM_JOINTS} finite joint angles, got {q_measured!r}")
-        self._q = q.copy()
-        self._v = np.zeros(ARM_JOINTS)
-        self._last_s = now_s
+        joints = self._joints(arm)
+        if limits is not None:
+            self._lower[joints], self._upper[joints] = limits.array("lower_rad"), limits.array("upper_rad")
+            self._v_stream_max[joints] = limits.array("velocity_rad_s")
+            self._v_max[joints] = self._v_stream_max[joints] * self.config.velocity_scale
+            self._a_max[joints] = limits.array("acceleration_rad_s2") * self.config.acceleration_scale
+        self._q[joints] = q
+        self._v[joints] = 0.0
+        self._seeded[arm] = True
+        self._last_s = now_s if self._last_s is None else max(self._last_s, now_s)
         self._valid_after_s = now_s
         self._command = self._anchor = None
         self._following = False
-        self._stopped = True
+        self._stopped = not np.any(self._v)
+
+    def lose(self, arm: int) -> None:
+        """Arm ``arm``'s connection is gone: nobody follows the stream until it is re-seeded."""
+        self._seeded[arm] = False
+        self._command = self._anchor = None
 
     def release(self) -> None:
         """Stop following: drop the command, so the reference decelerates to rest and holds."""
         self._command = None
 
     def command(self, target: object, received_s: float) -> bool:
-        """Take a new target (7,) [rad]; False (counted) when it is malformed or older
-        than the last reset. Out-of-range joints are clipped here and counted."""
-        q = _finite(target)
+        """Take a new target (7 per arm) [rad]; False while an arm is not seeded, and
+        (counted) when it is malformed or older than the last reset. Out-of-range joints
+        are clipped here and counted."""
+        if not self.seeded:
+            return False
+        q = _finite(target, self._n)
         if q is None:
-            self.counts.rejected += 1
+            self._count("rejected")
             return False
         if received_s < self._valid_after_s:
-            self.counts.stale_dropped += 1
+            self._count("stale_dropped")
             return False
-        self.counts.commands += 1
+        self._count("commands")
         clipped = np.clip(q, self._lower, self._upper)
-        if np.any(np.abs(clipped - q) > _TOL):
-            self.counts.clipped_position += 1
+        self._count("clipped_position", np.abs(clipped - q) > _TOL)
         previous, anchor = self._command, self._anchor
-        velocity, estimated, measured = np.zeros(ARM_JOINTS), False, False
+        velocity, estimated, measured = np.zeros(self._n), False, False
         live = previous is not None and anchor is not None and received_s - previous.received_s <= self.config.watchdog_s
         if live:
             # only commands of one live stream tell its velocity, not a gap; and only over
@@ -181,68 +211,81 @@ class ArmLimiter:
             dt = received_s - anchor.received_s
             if dt >= self.config.command_velocity_s:
                 velocity, measured = (clipped - anchor.target) / dt, True
-                if np.any(np.abs(velocity) > self._v_max + _TOL):
-                    self.counts.clipped_velocity += 1
-                elif previous.estimated and np.any(np.abs(velocity - previous.velocity) > self._a_max * dt + _TOL):
-                    self.counts.clipped_acceleration += 1
+                fast = np.abs(velocity) > self._v_max + _TOL
+                self._count("clipped_velocity", fast)
+                if previous.estimated:
+                    jerky = np.abs(velocity - previous.velocity) > self._a_max * dt + _TOL
+                    self._count("clipped_acceleration", jerky & ~self._per_arm(fast))
+                velocity = velocity * _scale(np.abs(velocity), self._v_max)
                 estimated = True
-        command = _Command(clipped, received_s, np.clip(velocity, -self._v_max, self._v_max), estimated)
+        command = _Command(clipped, received_s, velocity, estimated)
         if not live or measured:
             self._anchor = command
         self._command = command
         return True
 
-    def step(self, now_s: float, q_measured: object) -> Setpoint:
-        """Advance the reference to ``now_s`` and give this cycle's setpoint.
+    def step(self, now_s: float, q_measured: object, *, arm: int = 0) -> Setpoint:
+        """Advance the reference to ``now_s`` (all arms: the first arm to ask in a cycle
+        moves it) and give arm ``arm``'s setpoint for its measured q.
 
-        Needs ``reset`` first. A malformed measurement streams the reference's own velocity
-        (no correction) rather than guessing.
+        Needs ``reset`` of that arm first. A malformed measurement streams the reference's
+        own velocity (no correction) rather than guessing.
         """
-        if self._q is None or self._last_s is None:
+        if not self._seeded[arm] or self._last_s is None:
             raise ConfigError("ArmLimiter.step before reset: seed it with the measured q")
-        dt = max(0.0, now_s - self._last_s)
+        if now_s > self._last_s:
+            self._advance(now_s)
+        joints = self._joints(arm)
+        q_ref, v_ref = self._q[joints].copy(), self._v[joints].copy()
+        measured = _finite(q_measured, ARM_JOINTS)
+        correction = np.zeros(ARM_JOINTS) if measured is None else self.config.gain_per_s * (q_ref - measured)
+        stream = v_ref + correction
+        limit = self._v_stream_max[joints]
+        bounded = np.clip(stream, -limit, limit)
+        if np.any(np.abs(bounded - stream) > _TOL):
+            self.counts[arm].clipped_stream += 1
+        return Setpoint(q_ref, v_ref, bounded, self._stopped, self._following)
+
+    def _advance(self, now_s: float) -> None:
+        dt = now_s - self._last_s
         self._last_s = now_s
         command = self._command
-        fresh = command is not None and now_s - command.received_s <= self.config.watchdog_s
+        fresh = self.seeded and command is not None and now_s - command.received_s <= self.config.watchdog_s
         if self._following and not fresh:
-            self.counts.watchdog_stops += 1
+            self._count("watchdog_stops")
         self._following = fresh
         if fresh:
             self._stopped = False
             desired = self._toward(command, now_s)
         else:
-            desired = np.zeros(ARM_JOINTS)
+            desired = np.zeros(self._n)
         v_new = self._bounded_velocity(desired, dt)
         # the braking bound keeps this clip to rounding
         self._q = np.clip(self._q + v_new * dt, self._lower, self._upper)
         self._v = v_new
         if not fresh and not np.any(self._v):
             self._stopped = True
-        measured = _finite(q_measured)
-        correction = np.zeros(ARM_JOINTS) if measured is None else self.config.gain_per_s * (self._q - measured)
-        stream = self._v + correction
-        bounded = np.clip(stream, -self._v_stream_max, self._v_stream_max)
-        if np.any(np.abs(bounded - stream) > _TOL):
-            self.counts.clipped_stream += 1
-        return Setpoint(self._q.copy(), self._v.copy(), bounded, self._stopped, fresh)
 
     def _toward(self, command: _Command, now_s: float) -> np.ndarray:
         """Velocity that follows the stream: its own velocity, plus closing the gap to the
         target carried forward to now, no faster than a stop at the acceleration bound
-        allows (so a step in the command is approached without overshoot)."""
+        allows (so a step in the command is approached without overshoot); the joint
+        for which that bound is tightest slows all of them alike."""
         age_s = min(max(0.0, now_s - command.received_s), self.config.extrapolate_s)
         gap = command.target + command.velocity * age_s - self._q
-        closing = np.minimum(self.config.gain_per_s * np.abs(gap), np.sqrt(2.0 * self._a_max * np.abs(gap)))
-        return command.velocity + np.sign(gap) * closing
+        closing = self.config.gain_per_s * gap
+        return command.velocity + closing * _scale(np.abs(closing), np.sqrt(2.0 * self._a_max * np.abs(gap)))
 
     def _bounded_velocity(self, desired: np.ndarray, dt: float) -> np.ndarray:
-        """``desired`` within the velocity bound, the braking bound before each position
-        limit and the acceleration bound from the current velocity."""
-        v = np.clip(desired, -self._v_max, self._v_max)
-        v = np.clip(v, -self._braking_speed(self._q - self._lower, dt), self._braking_speed(self._upper - self._q, dt))
-        step = self._a_max * dt
-        return np.clip(v, self._v - step, self._v + step)
-
+        """``desired`` scaled (as a whole) within the velocity bound and the braking bound
+        before each position limit, then the change from the current velocity scaled
+        (as a whole) within the acceleration bound."""
+        toward_upper = desired > 0
+        room = np.where(toward_upper, self._upper - self._q, self._q - self._lower)
+        bound = np.minimum(self._v_max, self._braking_speed(room, dt))
+        v = desired * _scale(np.abs(desired), bound)
+        change = v - self._v
+        return self._v + change * _scale(np.abs(change), self._a_max * dt)
 
     def _braking_speed(self, room: np.ndarray, dt: float) -> np.ndarray:
         """The fastest speed toward a limit ``room`` away from which the joint still stops
@@ -252,10 +295,32 @@ class ArmLimiter:
         room = np.maximum(room, 0.0)
         return a * (np.sqrt((1.5 * dt) ** 2 + 2.0 * room / a) - 1.5 * dt)
 
+    def _joints(self, arm: int) -> slice:
+        if not 0 <= arm < self.arms:
+            raise ConfigError(f"arm {arm} is not one of this limiter's {self.arms}")
+        return slice(ARM_JOINTS * arm, ARM_JOINTS * (arm + 1))
 
-def _finite(value: object) -> np.ndarray | None:
+    def _per_arm(self, joints: np.ndarray) -> np.ndarray:
+        """A per-joint flag widened to every joint of the arms where it is set."""
+        return np.repeat(joints.reshape(self.arms, ARM_JOINTS).any(axis=1), ARM_JOINTS)
+
+    def _count(self, name: str, joints: np.ndarray | None = None) -> None:
+        """Count ``name`` for every arm (``joints`` None) or the arms with a flagged joint."""
+        hit = [True] * self.arms if joints is None else joints.reshape(self.arms, ARM_JOINTS).any(axis=1)
+        for counts, flagged in zip(self.counts, hit):
+            if flagged:
+                setattr(counts, name, getattr(counts, name) + 1)
+
+
+def _scale(magnitude: np.ndarray, bound: np.ndarray) -> float:
+    """The one factor in [0, 1] that brings every ``magnitude`` within its ``bound``."""
+    over = magnitude > bound
+    return float(np.min(bound[over] / magnitude[over])) if np.any(over) else 1.0
+
+
+def _finite(value: object, size: int) -> np.ndarray | None:
     try:
         array = np.asarray(value, dtype=float).reshape(-1)
     except (TypeError, ValueError):
         return None
-    return array if array.shape == (ARM_JOINTS,) and np.all(np.isfinite(array)) else None
+    return array if array.shape == (size,) and np.all(np.isfinite(array)) else None

@@ -66,8 +66,10 @@ class FrankaLimits:
         return np.array(getattr(self, name), dtype=float)
 
     def narrowed(self, *, lower: np.ndarray | None = None, upper: np.ndarray | None = None,
-                 velocity: np.ndarray | None = None) -> FrankaLimits:
-        """These limits, tightened (never widened) by another source, e.g. the robot's own URDF."""
+                 velocity: np.ndarray | None = None, acceleration: np.ndarray | None = None,
+                 jerk: np.ndarray | None = None) -> FrankaLimits:
+        """These limits, tightened (never widened) by another source, e.g. the robot's own
+        URDF or the client library's caps."""
         def tighter(mine: Joint7, other: np.ndarray | None, pick) -> Joint7:
             return mine if other is None else tuple(float(v) for v in pick(np.array(mine), other))
 
@@ -76,6 +78,8 @@ class FrankaLimits:
             lower_rad=tighter(self.lower_rad, lower, np.maximum),
             upper_rad=tighter(self.upper_rad, upper, np.minimum),
             velocity_rad_s=tighter(self.velocity_rad_s, velocity, np.minimum),
+            acceleration_rad_s2=tighter(self.acceleration_rad_s2, acceleration, np.minimum),
+            jerk_rad_s3=tighter(self.jerk_rad_s3, jerk, np.minimum),
         )
 
 

@@ -219,15 +219,13 @@ def test_the_ik_tcp_is_the_tcp_the_robot_measures():
         sim.stop()
 
 
-@pytest.mark.xfail(strict=False, reason=(
-    "since main's 120 Hz loop (f582aaf) both handovers time out inside this test, while the same "
-    "services started by hand on franky-sim hand over 3/3; not yet investigated"))
 def test_closed_loop_mocap_hsmm_grip_ik_franka_hands_an_object_over(cell, arms):
     """The whole pipeline with the franka driver in place of sim. What it shows: the
     services run unchanged against measured arm states, the stream moves both arms
     through a handover's reach, the hands release on the receiver's (mocap) hold and
-    the handover is judged succeeded. What it cannot: there is no object, so no grip
-    force, slip or drop; holds are inferred from the hands' reports and the mocap."""
+    both handovers (two objects, two synthetic receivers) are judged succeeded. What it
+    cannot: there is no object, so no grip force, slip or drop; holds are inferred from
+    the hands' reports and the mocap."""
     pipeline = ["mocap", "hsmm", "grip", "ik"]
     for name in pipeline:
         cell.service(name, *FR3_ARGS)
@@ -235,14 +233,11 @@ def test_closed_loop_mocap_hsmm_grip_ik_franka_hands_an_object_over(cell, arms):
         # the driver starts the first handover as soon as it is armed: everyone must listen
         wait_for_services(probe.node.session, cell.cell, pipeline)
         _driver(cell, arms)
-        probe.wait_for(lambda tr: any(e.detail["succeeded"] for e in tr.events_of("handover_end"))
-                       or len(tr.events_of("handover_end")) >= 2, 150.0, "two handovers' ends")
-        ends = probe.trace.events_of("handover_end")
-        # Known gap: a handover sometimes times out (the synthetic receiver and the
-        # proximity rule for its hold disagree, cause not yet found); one of two must succeed.
-        assert any(e.detail["succeeded"] for e in ends), [e.detail for e in ends]
-        won = next(e for e in ends if e.detail["succeeded"])
-        start_s = next(e.stamp for e in probe.trace.events_of("handover_start")
-                       if e.detail["index"] == won.detail["index"])
-        hands = [np.array(s.hands.left) for _, s in probe.trace.states if start_s <= s.stamp <= won.stamp]
-        assert max(np.linalg.norm(h - hands[0]) for h in hands) > 0.01  # the stream moved the arms
+        probe.wait_for(lambda tr: len(tr.events_of("handover_end")) >= 2, 150.0, "two handovers' ends")
+        ends = probe.trace.events_of("handover_end")[:2]
+        assert [e.detail["succeeded"] for e in ends] == [True, True], [e.detail for e in ends]
+        starts = {e.detail["index"]: e.stamp for e in probe.trace.events_of("handover_start")}
+        for end in ends:
+            hands = [np.array(s.hands.left) for _, s in probe.trace.states
+                     if starts[end.detail["index"]] <= s.stamp <= end.stamp]
+            assert max(np.linalg.norm(h - hands[0]) for h in hands) > 0.01  # the stream moved the arms

@@ -49,7 +49,7 @@ def test_a_moving_command_stream_is_followed_closely():
     errors = [np.max(np.abs(sp.q_ref - wave(t))) for t, sp in out if t > 1.0]
     assert max(errors) < 0.02  # rad, with the stream at 50 Hz and the reference at 120 Hz
     assert all(sp.following and not sp.stopped for t, sp in out if t > 0.05)
-    assert limiter.counts.clipped_velocity == limiter.counts.clipped_acceleration == 0
+    assert limiter.counts[0].clipped_velocity == limiter.counts[0].clipped_acceleration == 0
 
 
 @settings(max_examples=40, deadline=None)
@@ -79,14 +79,14 @@ def test_out_of_range_and_fast_commands_are_clipped_and_counted():
     beyond = Q0.copy()
     beyond[3] = 0.5  # joint 4 must stay below -0.1518 on an FR3
     limiter.command(beyond, 0.0)
-    assert limiter.counts.clipped_position == 1
+    assert limiter.counts[0].clipped_position == 1
     for i in range(240):
         setpoint = limiter.step(i * DT, limiter_reference(limiter))
     assert setpoint.q_ref[3] <= FR3.upper_rad[3] + 1e-9
     limiter.step(2.0, limiter_reference(limiter))
     limiter.command(Q0, 2.0)
     limiter.command(Q0 + 1.0, 2.02)  # a 1 rad step in one bus period: 50 rad/s asked for
-    assert limiter.counts.clipped_velocity == 1
+    assert limiter.counts[0].clipped_velocity == 1
     setpoint = limiter.step(2.02 + DT, limiter_reference(limiter))
     assert np.all(np.abs(setpoint.v_ref) <= FR3.array("acceleration_rad_s2") * 0.5 * (0.02 + DT) + 1e-9)
 
@@ -102,7 +102,7 @@ def test_a_silent_stream_brings_the_arm_to_a_smooth_stop_and_the_return_resumes_
     silent = _run(limiter, None, start_s=1.0, seconds=1.0)
     stops = [sp for _, sp in silent if sp.stopped]
     assert stops, "the watchdog never stopped the arm"
-    assert limiter.counts.watchdog_stops == 1
+    assert limiter.counts[0].watchdog_stops == 1
     held = stops[-1].q_ref
     # the stop began after watchdog_s and took at most v/a more; then the arm holds still
     first_stop_s = next(t for t, sp in silent if sp.stopped)
@@ -124,7 +124,7 @@ def test_reset_forgets_every_command_from_before_the_reconnect():
     limiter.command(Q0 + 0.5, 0.5)
     limiter.reset(Q0 - 0.2, 1.0)  # reconnected: the arm is somewhere else now
     assert not limiter.command(Q0 + 0.5, 0.9)  # sent before the reconnect: refused
-    assert limiter.counts.stale_dropped == 1
+    assert limiter.counts[0].stale_dropped == 1
     setpoint = limiter.step(1.0 + DT, Q0 - 0.2)
     assert np.allclose(setpoint.q_ref, Q0 - 0.2) and np.allclose(setpoint.velocity, 0.0)
     assert setpoint.stopped and not setpoint.following
@@ -139,7 +139,7 @@ def test_the_streamed_velocity_corrects_toward_the_reference_within_the_velocity
     far = Q0 - 1.0
     setpoint = limiter.step(2 * DT, far)
     assert np.allclose(np.abs(setpoint.velocity), FR3.array("velocity_rad_s"))
-    assert limiter.counts.clipped_stream == 1
+    assert limiter.counts[0].clipped_stream == 1
 
 
 def test_bad_input_is_refused_and_counted_never_raised():
@@ -147,7 +147,7 @@ def test_bad_input_is_refused_and_counted_never_raised():
     limiter.reset(Q0, 0.0)
     for bad in ([np.nan] * 7, [0.0] * 6, "seven", None):
         assert not limiter.command(bad, 0.1)
-    assert limiter.counts.rejected == 4
+    assert limiter.counts[0].rejected == 4
     setpoint = limiter.step(DT, [np.inf] * 7)  # unreadable measurement: no correction, no crash
     assert np.allclose(setpoint.velocity, 0.0)
 
@@ -159,3 +159,52 @@ def test_config_and_seeding_errors_are_clear():
         ArmLimiter(FR3).step(0.0, Q0)
     with pytest.raises(ConfigError, match="finite"):
         ArmLimiter(FR3).reset([np.nan] * 7, 0.0)
+
+
+def test_a_slow_down_acts_on_every_joint_of_both_arms_alike():
+    """Only the left shoulder's command is too fast; the whole reference slows by one factor,
+    so every joint of both arms has covered the same fraction of its move at every cycle
+    (the path in joint space, and the hands' distance on it, is kept; only time stretches)."""
+    config = LimiterConfig()
+    limiter = ArmLimiter(FR3, config, arms=2)
+    start = np.concatenate([Q0, Q0])
+    for arm in (0, 1):
+        limiter.reset(start[7 * arm: 7 * arm + 7], 0.0, arm=arm)
+    move = np.zeros(14)
+    move[0] = 1.0  # left j1: 1 rad in 0.4 s, 2.5 rad/s against a 1.31 rad/s bound
+    move[[3, 8, 12]] = [0.1, -0.05, 0.08]  # slow joints elsewhere, the right arm's too
+    ramp = lambda t: start + move * min(t / 0.4, 1.0)  # noqa: E731
+    t = 0.0
+    fractions = []
+    while t < 1.5:
+        limiter.command(ramp(t), t)
+        q_ref = np.concatenate([limiter.step(t, limiter._q[7 * a: 7 * a + 7], arm=a).q_ref for a in (0, 1)])  # noqa: SLF001
+        moving = move != 0
+        fractions.append((q_ref - start)[moving] / move[moving])
+        t += DT
+    fractions = np.array(fractions)
+    assert np.max(np.ptp(fractions, axis=1)) < 1e-6  # one fraction for all joints at every cycle
+    assert fractions[48, 0] < 0.9 and fractions[-1, 0] == pytest.approx(1.0, abs=1e-3)  # slowed, then arrived
+    assert limiter.counts[0].clipped_velocity > 0 and limiter.counts[1].clipped_velocity == 0
+
+
+def test_a_lost_arm_stops_both_and_its_return_resumes_from_its_measured_q():
+    limiter = ArmLimiter(FR3, LimiterConfig(), arms=2)
+    for arm in (0, 1):
+        limiter.reset(Q0, 0.0, arm=arm)
+    t = 0.0
+    while t < 0.5:
+        limiter.command(np.concatenate([Q0, Q0]) + 0.4 * t, t)
+        limiter.step(t, limiter._q[:7], arm=0)  # noqa: SLF001
+        t += DT
+    limiter.lose(1)
+    assert not limiter.command(np.concatenate([Q0, Q0]) + 0.4 * t, t)  # nobody follows while an arm is lost
+    for _ in range(120):
+        setpoint = limiter.step(t, limiter._q[:7], arm=0)  # noqa: SLF001
+        t += DT
+    assert setpoint.stopped and not setpoint.following and np.allclose(setpoint.v_ref, 0.0)
+    with pytest.raises(ConfigError, match="before reset"):
+        limiter.step(t, Q0, arm=1)
+    limiter.reset(Q0 - 0.1, t, arm=1)  # back, somewhere else
+    back = limiter.step(t + DT, Q0 - 0.1, arm=1)
+    assert np.allclose(back.q_ref, Q0 - 0.1) and np.allclose(back.velocity, 0.0)
