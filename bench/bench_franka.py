@@ -26,6 +26,7 @@ Writes bench/results/franka.json. Run: .venv/bin/python bench/bench_franka.py [-
 from __future__ import annotations
 
 import argparse
+import os
 import subprocess
 import sys
 import threading
@@ -150,6 +151,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=5.0, help="streaming time per pattern")
     args = parser.parse_args()
+    load_before = os.getloadavg()
     results = {
         "rate_hz": RATE_HZ, "seconds_per_pattern": args.seconds,
         "target": {"joints": [1, 4], "amplitude_rad": 0.15, "frequency_hz": FREQUENCY_HZ},
@@ -160,6 +162,8 @@ def main() -> None:
         },
         "note": "CPU shared with other work while measured; lag includes franky-sim falling behind real time",
     }
+    results["load_average_1_5_15"] = {"before": [round(v, 2) for v in load_before],
+                                      "after": [round(v, 2) for v in os.getloadavg()]}
     path = write_results("franka", results)
     print(path.read_text())
 
