@@ -26,6 +26,7 @@ Writes bench/results/franka.json. Run: .venv/bin/python bench/bench_franka.py [-
 from __future__ import annotations
 
 import argparse
+import os
 import subprocess
 import sys
 import threading
@@ -112,13 +113,14 @@ def run_direct(seconds: float, joint_motion: bool) -> dict:
 
 
 def run_driver(seconds: float) -> dict:
-    from services.franka.arm import ArmLink
+    from services.franka.arm import ArmLink, CellStream
     from shared.franka import FrankaConfig
     from shared.robot.franka_limits import FrankaModel, for_model
 
     config = FrankaConfig(left_host=HOST, right_host="127.0.0.31", rate_hz=RATE_HZ)
     with Sim() as sim:
-        arm = ArmLink("left", HOST, FrankaModel.FR3, for_model("fr3"), config, lambda kind, detail: None)
+        stream = CellStream(for_model("fr3"), config, arms=1)
+        arm = ArmLink("left", HOST, FrankaModel.FR3, for_model("fr3"), config, lambda kind, detail: None, stream, 0)
         stop = threading.Event()
         thread = threading.Thread(target=arm.run, args=(stop,), daemon=True)
         thread.start()
@@ -133,7 +135,7 @@ def run_driver(seconds: float) -> dict:
 
         def cycle(t: float) -> None:
             if t >= bus["next"]:  # the bus delivers targets at 50 Hz
-                arm.offer(_wave(q0, t)[0], time.monotonic())
+                stream.offer(_wave(q0, t)[0], time.monotonic())
                 bus["next"] += 0.02
             log.append((t, None, arm.reading().q))
 
@@ -149,6 +151,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=5.0, help="streaming time per pattern")
     args = parser.parse_args()
+    load_before = os.getloadavg()
     results = {
         "rate_hz": RATE_HZ, "seconds_per_pattern": args.seconds,
         "target": {"joints": [1, 4], "amplitude_rad": 0.15, "frequency_hz": FREQUENCY_HZ},
@@ -159,6 +162,8 @@ def main() -> None:
         },
         "note": "CPU shared with other work while measured; lag includes franky-sim falling behind real time",
     }
+    results["load_average_1_5_15"] = {"before": [round(v, 2) for v in load_before],
+                                      "after": [round(v, 2) for v in os.getloadavg()]}
     path = write_results("franka", results)
     print(path.read_text())
 
