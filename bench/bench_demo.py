@@ -18,7 +18,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from common import write_results
+from common import load_average, write_results
 
 REPO = Path(__file__).resolve().parents[1]
 HELD_OUT_PAIRS = ("P09_P10", "P11_P12")
@@ -53,6 +53,7 @@ def run_demo(controller: str, handovers: int, seed: int, extra: tuple[str, ...] 
         "handover_duration_s": {"mean": sum(durations) / len(durations), "max": max(durations)},
         "replay": {key: value for key, value in (summary.get("replay") or {}).items() if key != "per_handover"},
         "wall_time_s": round(wall_s, 1),
+        "load_average_after": load_average(),
     }
 
 

@@ -1,4 +1,4 @@
-"""README "Measured" rows of the real-time benches, regenerated from their JSON results.
+"""README "Measured" rows of the demo and real-time benches, regenerated from their JSON results.
 
 Only these rows are touched (found by their first cell; a missing one is added after the
 end-to-end row), so the other benches' rows stay as their owners wrote them.
@@ -90,7 +90,51 @@ def cells() -> str:
             f"`bench/bench_cells.py` |")
 
 
-ROWS: list[Callable[[], str]] = [pipeline, pipeline_fast, cells, startup]
+def _likeness(row: dict) -> str:
+    like = row["human_likeness"]
+    height = like["transfer_height_error_m"]
+    return (f"peak speed ratio {like['peak_speed_ratio']:.2f} ({like['peak_speed_mps']:.2f} m/s), reach duration "
+            f"ratio {like['reach_duration_ratio']:.2f}, giver share {like['giver_share']:.2f} (humans "
+            f"{like['giver_share_human']:.2f}), transfer height {abs(height):.2f} m {'below' if height < 0 else 'above'} "
+            f"the human law")
+
+
+def _handed_over(row: dict) -> str:
+    grip = row["grip_width_err_mm"]
+    return (f"{row['succeeded']}/{row['handovers']} handed over, {row['dropped']} dropped; grip width error while "
+            f"the robot alone holds max {grip['max']:.2f} mm, mean {grip['mean']:.2f} mm")
+
+
+def demo_hsmm() -> str:
+    data = _load("demo")
+    row = data["controllers"]["hsmm"]
+    return (f"| closed loop, seeded varied receivers (1.55-1.95 m), HSMM, 120 Hz, Franka-like arms | "
+            f"{data['handovers_per_controller']} receivers: {_handed_over(row)}; like a human giver: {_likeness(row)}; "
+            f"mocap-to-command latency {_ms(row['latency_ms'])}; {row['handover_duration_s']['mean']:.1f} s per "
+            f"handover; load average {_loads(row.get('load_average_after', []))} | `bench/bench_demo.py` |")
+
+
+def demo_baseline() -> str:
+    data = _load("demo")
+    row = data["controllers"]["baseline"]
+    return (f"| same receivers, baseline (0.5 m/s) | {_handed_over(row)}; {_likeness(row)}; latency "
+            f"{_ms(row['latency_ms'])} | `bench/bench_demo.py` |")
+
+
+def demo_replay() -> str:
+    replay = _load("demo").get("replay_held_out")
+    if not replay:
+        return "| each held-out take's receiver replayed against the HSMM (`--receiver-demo`) | not run | `bench/bench_demo.py` |"
+    worst = ", ".join(f"{name.split('.')[0]} {row['rmse_ratio']:.2f}x" for name, row in replay["takes"].items()
+                      if row["rmse_ratio"] > 1.5)
+    handed = sum(row["succeeded"] for row in replay["takes"].values())
+    return (f"| each held-out take's receiver replayed against the HSMM (`--receiver-demo`) | {handed}/{replay['n_takes']} "
+            f"handed over; the robot's physical path against that take's giver (where the object is held) within "
+            f"1.5x the offline eval RMSE on {replay['within_1_5x']} of {replay['n_takes']} takes (median "
+            f"{replay['rmse_ratio_median']:.2f}x{'; ' + worst if worst else ''}) | `bench/bench_demo.py` |")
+
+
+ROWS: list[Callable[[], str]] = [demo_hsmm, demo_baseline, demo_replay, pipeline, pipeline_fast, cells, startup]
 
 
 def _first_cell(row: str) -> str:

@@ -74,7 +74,7 @@ baseline:                # the paper's comparison controller
 
 planning:                # bounds both planners put on the planned hands (shared/planning/limits.py);
                          # they also brake before grip's workspace boxes at max_accel_mps2
-  plan_lead_m: 0.01      # planned hands stay this close to the measured ones
+  plan_lead_m: 0.05      # planned hands stay this close to the measured ones (docs/learning.md: why 5 cm)
   max_accel_mps2: 4.0    # largest change of a hand's planned velocity per second (null: none)
   approach_time_s: 0.1   # the object closes on the receiver's hands no faster than gap / this (null: none)
   hand_contact_offset_m: 0.045   # receiver hand's tracked point to its touching surface (sim palm)

@@ -240,6 +240,9 @@ class HandoverEndDetail(Record):
     robot_hold_width_error_max_m: float = spec(
         Real(0.0), doc="largest grip width error while the robot alone held the object [m]")
     robot_hold_width_error_mean_m: float = spec(Real(0.0), doc="mean of that error [m]")
+    receiver_contact_width_error_max_m: float | None = spec(
+        Optional(Real(0.0)), doc="largest grip width error while a receiver palm touched the object before "
+        "the receiver held it [m] (the person's push shares in it)", default=None)
     hand_speed_max_mps: float = spec(Real(0.0), doc="robot hands' peak speed while holding [m/s]")
     released_at_s: float | None = spec(
         Optional(Real(0.0)), doc="when the robot let go, from the start [s]", default=None)

@@ -50,6 +50,9 @@ def summarize(trace: Trace, *, requested: int, controller: str, recording: str |
             "max": round(max(hold_max_m) * MM_PER_M, 4) if hold_max_m else None,
             "mean": round(float(np.mean(hold_mean_m)) * MM_PER_M, 4) if hold_mean_m else None,
         },
+        "grip_width_err_under_receiver_contact_mm": _stats(
+            [float(d["receiver_contact_width_error_max_m"]) for d in ends
+             if d.get("receiver_contact_width_error_max_m") is not None], MM_PER_M, ("max", "mean")),
         "planned_grip_width_err_mm": _stats(planned_m, MM_PER_M, ("max", "mean")),
         "hand_speed_max_mps": _stats([float(d["hand_speed_max_mps"]) for d in ends], 1.0, ("max", "mean")),
         "latency_ms": _stats(trace.latencies_s, MS_PER_S, ("p50", "p99")),

@@ -9,9 +9,9 @@ rollout does), not from the measured hands: a position-servoed arm lags its comm
 about speed x servo time constant, so re-integrating ``measured + v*dt`` every step would
 move the robot at only a fraction of the planned speed (~dt / 0.1 s = 1/5 at 50 Hz on
 the simulated Panda). The plan a prediction starts from is kept within ``max_lead_m`` of the
-measured hands: the one-QP-per-cycle IK distorts the grip (width, relative hand
-orientation) when its target is farther than it can move in one cycle, and a blocked
-robot re-anchors the plan instead of leaving it behind.
+measured hands, so a blocked robot re-anchors the plan instead of leaving it behind
+(``shared.planning.limits.DEFAULT_MAX_LEAD_M`` says why 5 cm: the bound must not cap the
+plan's speed at lead / lag).
 
 Missing data (NaN or None) never raises: a non-finite receiver hand is replaced by its
 last finite value (before any, the planner holds the robot still and reports the prior

@@ -22,8 +22,14 @@ from shared.grip.config import GripConfig, Vec3
 from shared.receiver_palm import PALM_HALF_LENGTH_M
 
 
-DEFAULT_MAX_LEAD_M = 0.01
-"""How far the plan may lead the measured hands unless configured (``planning.plan_lead_m``)."""
+DEFAULT_MAX_LEAD_M = 0.05
+"""How far the plan may lead the measured hands unless configured (``planning.plan_lead_m``).
+
+The measured hands are always behind the plan by its speed times the loop's lag (bus,
+stages, the arms following their stream): 10-25 ms p50-p99 here, 100 ms on a loaded
+machine. A lead bound of L caps the plan's speed at L / lag, so at 1 cm the HSMM's reach
+ran at 0.45-0.6 of a human giver's pace, varying with the machine's load; 5 cm caps nothing
+below 2 m/s at 25 ms and still re-anchors a blocked arm's plan within 5 cm."""
 
 
 @dataclass(frozen=True)

@@ -56,6 +56,7 @@ class EpisodeReport:
     robot_hold_width_error_mean_m: float
     hand_speed_max_mps: float
     released_at_s: float | None
+    receiver_contact_width_error_max_m: float = 0.0
 
     def detail(self) -> dict[str, float | int | bool | str]:
         detail: dict[str, float | int | bool | str] = {
@@ -68,6 +69,7 @@ class EpisodeReport:
             "robot_hold_width_error_max_m": self.robot_hold_width_error_max_m,
             "robot_hold_width_error_mean_m": self.robot_hold_width_error_mean_m,
             "hand_speed_max_mps": round(self.hand_speed_max_mps, 4),
+            "receiver_contact_width_error_max_m": self.receiver_contact_width_error_max_m,
         }
         if self.released_at_s is not None:
             detail["released_at_s"] = round(self.released_at_s, 4)
@@ -78,7 +80,11 @@ class EpisodeMonitor:
     """Watches simulator states of one handover and says when and how it ended.
 
     It also measures the grip width error while the robot alone holds the
-    object (both grippers, no receiver hand): the quantity the grip QP exists for;
+    object (both grippers, no receiver hand on it): the quantity the grip QP exists for.
+    Once a receiver palm touches the object, the person's push shares in that width (a
+    palm arriving at the near face squeezed a held book by up to 4 mm while the robot's
+    commands kept it to 0.03 mm), so that stretch is measured apart, until the receiver
+    holds it with both hands;
     and the robot hands' peak speed while they hold it, to set beside the human
     givers' (how human-like the motion is, not only whether it works).
     """
@@ -90,6 +96,7 @@ class EpisodeMonitor:
         self._start_s = start.time_s
         self._initial_width_m = start.grip_width_m
         self._width_errors_m: list[float] = []
+        self._contact_width_error_max_m = 0.0
         self._released_at_s: float | None = None
         self._last = start
         self._hand_speed_max_mps = 0.0
@@ -98,7 +105,11 @@ class EpisodeMonitor:
         """The report once the handover has ended, else None."""
         elapsed_s = state.time_s - self._start_s
         if all(state.object_held_by_robot) and not any(state.object_held_by_receiver):
-            self._width_errors_m.append(abs(state.grip_width_m - self._initial_width_m))
+            error_m = abs(state.grip_width_m - self._initial_width_m)
+            if state.receiver_touches:
+                self._contact_width_error_max_m = max(self._contact_width_error_max_m, error_m)
+            else:
+                self._width_errors_m.append(error_m)
         if state.robot_holds and state.time_s > self._last.time_s:
             dt_s = state.time_s - self._last.time_s
             speed_mps = max(float(np.linalg.norm(state.hands[s] - self._last.hands[s])) / dt_s for s in state.hands)
@@ -131,4 +142,5 @@ class EpisodeMonitor:
             robot_hold_width_error_mean_m=sum(errors_m) / len(errors_m),
             hand_speed_max_mps=self._hand_speed_max_mps,
             released_at_s=self._released_at_s,
+            receiver_contact_width_error_max_m=self._contact_width_error_max_m,
         )

@@ -73,6 +73,10 @@ class GraspLogic:
         """bool (2,): receiver's left, right hand welded to the object."""
         return data.eq_active[self._index.receiver_welds].astype(bool)
 
+    def receiver_touching(self, data: mujoco.MjData) -> bool:
+        """Either receiver palm within ``attach_distance_m`` of the object."""
+        return bool(self._near.near(data, self._attach_distance_m)[2:].any())
+
     def hold_with_robot(self, data: mujoco.MjData) -> None:
         """Start with the object in both robot hands (after the caller placed it there)."""
         for eq_id, body in zip(self._index.robot_welds, self._robot_holders):

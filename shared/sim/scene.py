@@ -193,8 +193,15 @@ def _add_object(spec: mujoco.MjSpec, obj: HandoverObject, config: SimConfig) -> 
     )
 
 
+PALM_SOLREF = (0.05, 1.0)
+"""Contact time constant and damping of the receiver's palms: 2.5x MuJoCo's default 0.02 s,
+because a person's palm yields where a kinematic box would not (a palm meeting a held book
+at the end of a reach squeezed the robot's grip by 2.7-3.9 mm at the default, 1.1-1.7 mm
+with this; docs/sim.md)."""
+
+
 def _add_receiver(spec: mujoco.MjSpec) -> None:
-    """The receiver's hands: kinematic (mocap) palms that can push the object."""
+    """The receiver's hands: kinematic (mocap) palms that can push the object, with soft contacts."""
     for side in SIDES:
         body = spec.worldbody.add_body(name=f"receiver_{side}", mocap=True, pos=list(RECEIVER_PARK_M[side]))
         body.add_geom(
@@ -202,6 +209,7 @@ def _add_receiver(spec: mujoco.MjSpec) -> None:
             type=mujoco.mjtGeom.mjGEOM_BOX,
             size=list(RECEIVER_PALM_HALF_M),
             rgba=[0.95, 0.75, 0.6, 1.0],
+            solref=list(PALM_SOLREF),
         )
 
 

@@ -263,4 +263,5 @@ class Simulator:
             rejected_commands=self._rejected_commands,
             clamped_commands=self._clamped_commands,
             rejected_receiver=self._rejected_receiver,
+            receiver_touches=self._grasps.receiver_touching(data),
         )

@@ -41,6 +41,9 @@ class SimState:
     rejected_commands: int
     clamped_commands: int
     rejected_receiver: int
+    receiver_touches: bool = False
+    """A receiver palm touches the object (within the grasp logic's attach distance),
+    holding it or not: from then on the object's width is no longer the robot's alone."""
 
     def __post_init__(self) -> None:
         for name, shape in _SHAPES.items():

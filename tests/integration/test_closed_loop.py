@@ -34,13 +34,9 @@ def test_closed_loop_handovers_succeed_without_drops(tmp_path, controller, heigh
     assert all(code == 0 for code in summary["exit_codes"].values()), summary["exit_codes"]
     assert (tmp_path / "report.png").stat().st_size > 10_000
     assert json.loads((tmp_path / "summary.json").read_text())["succeeded"] == 2
-    width_mm = summary["grip_width_err_mm"]["max"]
-    if controller == "baseline" and width_mm >= 1.0:
-        # Known regression, reported rather than hidden: since the arms track their commands
-        # like a Franka (no 0.1 s servo lag), the baseline's straight 0.5 m/s reach drives the
-        # IK into its limits and the held object is strained beyond 1 mm (the HSMM stays under).
-        pytest.xfail(f"baseline strains the held object {width_mm:.2f} mm (> 1 mm) with Franka-like arms")
-    assert width_mm < 1.0, summary["per_handover"]
+    assert summary["grip_width_err_mm"]["max"] < 1.0, summary["per_handover"]
+    if controller == "hsmm":  # a human giver's pace (issue 9): the reach is not slowed to a robot's
+        assert summary["human_likeness"]["peak_speed_ratio"] >= 0.8, summary["human_likeness"]
 
 
 def test_demo_records_an_mcap_that_info_can_read(tmp_path):

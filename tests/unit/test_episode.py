@@ -71,3 +71,31 @@ def test_screen_drops_and_counts_what_precedes_the_start():
     assert list(gate.screen([stale, fresh], counters)) == [fresh]  # the start is remembered
     assert counters.snapshot()["from_previous_handover"] == 2
 
+
+
+def test_a_receiver_palm_pressing_the_held_object_is_measured_apart(sim):
+    """A palm pushed 8 mm into the near face of a held book: the sim says the receiver
+    touches it, and whatever that push does to the grip width goes to the contact figure,
+    not to the robot-alone one (which the robot's own commands decide)."""
+    import numpy as np
+
+    from shared.mocap.receiver_params import GraspPoints
+    from shared.objects import get_object
+
+    book = get_object("book")
+    start = sim.reset("book")
+    monitor = EpisodeMonitor(EpisodeConfig(timeout_s=2.0), index=0, object_name="book", start=start)
+    assert not start.receiver_touches
+    left, right = (start.object_pos_m + offset + [-0.015, 0.0, 0.0]
+                   for offset in GraspPoints().offsets_m(book.size_m[1] / 2, book.size_m[0] / 2))
+    touched, report = [], None
+    for _ in range(150):
+        sim.set_receiver_hands(left, right, grasping=False)  # pressing, not taking it
+        sim.apply_command(start.q, [0.0, 0.0])
+        state = sim.step(0.02)
+        touched.append(state.receiver_touches)
+        report = report or monitor.update(state)
+    assert report is not None and any(touched)
+    assert report.receiver_contact_width_error_max_m > 0.0
+    assert report.detail()["receiver_contact_width_error_max_m"] == report.receiver_contact_width_error_max_m
+    assert np.isfinite(report.robot_hold_width_error_max_m)

@@ -16,7 +16,7 @@ def _start(name: str, depth_m: float) -> HandoverStart:
 def test_defaults_come_from_the_shipped_config():
     config = section(load_config(), "planning", PlanningConfig)
     limits = config.limits()
-    assert (limits.max_lead_m, limits.max_accel_mps2, limits.approach_time_s) == (0.01, 4.0, 0.1)
+    assert (limits.max_lead_m, limits.max_accel_mps2, limits.approach_time_s) == (0.05, 4.0, 0.1)
 
 
 def test_limits_can_be_switched_off_and_bad_values_are_config_errors():
