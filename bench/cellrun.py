@@ -254,7 +254,11 @@ def run(*, cells: int, rate_hz: float, duration_s: float, mode: str, startup_s: 
             for process in relays:
                 process.terminate()
             for process in relays:
-                process.wait(timeout=10)
+                try:
+                    process.wait(timeout=10)
+                except subprocess.TimeoutExpired:  # a relay starved by a saturated machine: it must not outlive the run
+                    process.kill()
+                    process.wait()
             if profiler is not None and profiler.poll() is None:
                 profiler.kill()
             for cell in reversed(running):

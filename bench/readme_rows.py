@@ -134,7 +134,19 @@ def demo_replay() -> str:
             f"{replay['rmse_ratio_median']:.2f}x{'; ' + worst if worst else ''}) | `bench/bench_demo.py` |")
 
 
-ROWS: list[Callable[[], str]] = [demo_hsmm, demo_baseline, demo_replay, pipeline, pipeline_fast, cells, startup]
+def hsmm_step() -> str:
+    data = _load("hsmm")
+    online, batch = data["online_step"], data["reference_full_recompute_step"]
+    steps = " / ".join(str(row["steps"]) for row in online)
+    step_us = " / ".join(f"{row['p50_us']:.0f}" for row in online)
+    batch_ms = " / ".join(f"{row['p50_us'] / 1e3:.0f}" for row in batch)
+    load = _loads(data["machine"].get("load_average_at_write", []))
+    return (f"| HSMM online step | planner step (features, forward over {data['model']['states']} states, GMR) p50 "
+            f"{step_us} µs at {steps} steps, state {online[0]['state_bytes']} bytes throughout; recomputing the "
+            f"forward pass instead: {batch_ms} ms; load average {load} | `bench/bench_hsmm.py` |")
+
+
+ROWS: list[Callable[[], str]] = [hsmm_step, demo_hsmm, demo_baseline, demo_replay, pipeline, pipeline_fast, cells, startup]
 
 
 def _first_cell(row: str) -> str:
