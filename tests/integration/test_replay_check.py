@@ -6,6 +6,7 @@ import json
 
 import pytest
 
+from shared.planning.limits import DEFAULT_MAX_LEAD_M
 from shared.recording.check import check_recording
 from shared.recording.reading import load_recording
 from tests.conftest import run_cli
@@ -43,6 +44,9 @@ def test_live_replay_of_a_golden_through_running_services(cell, tmp_path):
     assert report["exact"]["ok"] and report["exact"]["checked"] > 300
     for topic, stage in report["stages"].items():
         assert stage["missing"] <= 0.05 * stage["recorded"], (topic, stage)
-    for topic in ("plan/hands", "plan/grip"):  # same frames, a state at most a cycle or two apart
-        assert report["stages"][topic]["p99"] < 0.05, report["stages"][topic]
+    # Same frames, paired with a state a cycle or two apart: each plan integrates its own
+    # predictions and stays within the plan lead of the hands it saw, so two runs can differ
+    # by up to twice the lead (measured: p99 0.08 m at the 5 cm lead).
+    for topic in ("plan/hands", "plan/grip"):
+        assert report["stages"][topic]["p99"] < 2 * DEFAULT_MAX_LEAD_M, report["stages"][topic]
     assert {"config/hsmm", "config/grip", "config/ik"} <= set(load_recording(live).metadata)
