@@ -29,6 +29,22 @@ def _router(listen: str, *mesh: str) -> subprocess.Popen:
     return process
 
 
+def _until_the_route_carries_commands(node: Node, publish_state, publish_plan, state, timeout_s: float = 30.0) -> None:  # type: ignore[no-untyped-def]
+    """Liveliness tokens cross the mesh before every data subscription has: samples
+    published in between are lost (a 1-in-3 failure with one plan sent and a 30 s wait).
+    Send state and plan until a command comes back; the test proper starts from there."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        publish_state.put(state)
+        publish_plan.put(HandsPlan(left=list(state.hands.left), right=list(state.hands.right), phase=[1.0, 0.0, 0.0]))
+        received = node.receive(timeout_s=0.5)
+        if received is not None and isinstance(received.message, RobotCommand):
+            while node.receive(timeout_s=0.3) is not None:  # drain the answers to the other tries
+                pass
+            return
+    raise AssertionError(f"no RobotCommand across the mesh within {timeout_s} s")
+
+
 def test_services_on_the_other_router_serve_this_one():
     host_a, host_b = (f"tcp/127.0.0.1:{free_port()}" for _ in range(2))
     routers = [_router(host_a)]
@@ -43,7 +59,7 @@ def test_services_on_the_other_router_serve_this_one():
             node.subscribe(RobotCommand)
             publish_state, publish_plan = node.publisher(RobotState), node.publisher(HandsPlan)
             wait_for_services(node.session, "meshcell", ["grip", "ik"])  # liveliness crosses the mesh
-            time.sleep(0.5)
+            _until_the_route_carries_commands(node, publish_state, publish_plan, state)
             commands = []
             for _ in range(10):
                 publish_state.put(state)
