@@ -44,6 +44,22 @@ def _wait_for(node: Node, message_type, timeout_s: float = 30.0):
     raise AssertionError(f"no {message_type.__name__} within {timeout_s} s")
 
 
+def _answers_to(node: Node, origin: float, kinds: tuple[type, ...], timeout_s: float = 30.0) -> dict[type, object]:
+    """One message of each of ``kinds`` descending from the frame ``origin``, in whatever
+    order they arrive: the keys are separate subscriptions, so a command can be delivered
+    before the grip plan it came from (waiting for the plan first then dropped the command)."""
+    found: dict[type, object] = {}
+    deadline = time.monotonic() + timeout_s
+    while len(found) < len(kinds) and time.monotonic() < deadline:
+        received = node.receive(timeout_s=0.2)
+        if received is not None and isinstance(received.message, kinds) and received.message.origin == origin:
+            found.setdefault(type(received.message), received.message)
+    missing = [kind.__name__ for kind in kinds if kind not in found]
+    if missing:
+        raise AssertionError(f"no {', '.join(missing)} within {timeout_s} s")
+    return found
+
+
 def test_grip_and_ik_services_turn_hand_plans_into_safe_commands(cell):
     cell.service("grip")
     cell.service("ik")
@@ -75,11 +91,10 @@ def test_grip_and_ik_services_turn_hand_plans_into_safe_commands(cell):
                     controller="hsmm",
                 )
             )
-            grip = _wait_for(node, GripPlan)
-            command = _wait_for(node, RobotCommand)
+            answers = _answers_to(node, plan.origin, (GripPlan, RobotCommand))
+            grip, command = answers[GripPlan], answers[RobotCommand]
             grips.append(grip)
             commands.append(command)
-            assert command.origin == pytest.approx(plan.origin)
             q = np.array(command.q)
     widths = [np.linalg.norm(np.subtract(g.left, g.right)) for g in grips]
     assert np.max(np.abs(np.array(widths) - width_m)) < 1e-4
