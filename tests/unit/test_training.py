@@ -194,3 +194,28 @@ def test_tcp_hands_are_seen_where_a_persons_hand_markers_would_be(trained) -> No
         np.testing.assert_allclose(b.left, a.left + shift, atol=1e-9)
         np.testing.assert_allclose(b.phase, a.phase, atol=1e-12)
         left, right = a.left, a.right
+
+
+def test_sub_state_labels_split_each_labelled_run_in_time() -> None:
+    from shared.learning.fitting import split_phases
+    from shared.learning.training import TrainConfig
+
+    labels = np.array([0, 0, 0, 0, 1, 1, 2, 2, 2, 2, 2, 2])
+    assert split_phases(labels, 2).tolist() == [0, 0, 1, 1, 2, 3, 4, 4, 4, 5, 5, 5]
+    assert split_phases(labels, 1).tolist() == labels.tolist()
+    with pytest.raises(ModelError, match="per_phase"):
+        split_phases(labels, 0)
+    with pytest.raises(ValueError, match="substates_per_phase"):
+        TrainConfig(substates_per_phase=0)
+
+
+def test_a_model_whose_states_leave_a_phase_out_is_refused(trained) -> None:  # type: ignore[no-untyped-def]
+    import dataclasses
+
+    _, path = trained
+    model = load_model(path)
+    np.testing.assert_allclose(model.phase_probabilities(np.full(12, 1 / 12)), [1 / 3] * 3)
+    with pytest.raises(ModelError, match="phase_of_state"):
+        dataclasses.replace(model, phase_of_state=np.array([0] * 8 + [2] * 4))  # no transfer state
+    with pytest.raises(ModelError, match="phase_of_state"):
+        dataclasses.replace(model, phase_of_state=np.arange(3))  # 3 owners for 12 states
