@@ -94,8 +94,9 @@ def split_phases(labels: NDArray[np.int64], per_phase: int) -> NDArray[np.int64]
 
     Why: GMR gives one affine map per state, and covariance shrinkage makes it nearly the
     state's mean velocity, so a single reach state moves at the reach's *mean* speed all the
-    way. A person's reach is bell-shaped, starting slow and peaking mid-way; two spans per
-    phase let the model learn that shape (docs/learning.md has the numbers)."""
+    way. A person's reach is bell-shaped, starting slow and peaking mid-way; several spans
+    per phase let the model learn that shape (docs/learning.md has the numbers).
+    :func:`sub_state_phases` gives the phase each resulting state belongs to."""
     if per_phase < 1:
         raise ModelError(f"per_phase must be >= 1, got {per_phase}")
     out = np.empty_like(labels)
@@ -103,6 +104,11 @@ def split_phases(labels: NDArray[np.int64], per_phase: int) -> NDArray[np.int64]
         span = np.minimum((np.arange(b - a) * per_phase) // (b - a), per_phase - 1)
         out[a:b] = int(labels[a]) * per_phase + span
     return out
+
+
+def sub_state_phases(n_phases: int, per_phase: int) -> NDArray[np.int64]:
+    """(n_phases * per_phase,) the phase of each state :func:`split_phases` labels."""
+    return np.repeat(np.arange(n_phases), per_phase)
 
 
 def _label_runs(labels: NDArray[np.int64]) -> list[tuple[int, int]]:

@@ -24,7 +24,7 @@ from shared.learning.features import (
     output_features,
     transfer_offset,
 )
-from shared.learning.fitting import FitOptions, fit_em, fit_supervised, split_phases
+from shared.learning.fitting import FitOptions, fit_em, fit_supervised, split_phases, sub_state_phases
 from shared.learning.likeness import HumanReference
 from shared.learning.forward import forward
 from shared.learning.model import PHASE_NAMES, TrainedModel, save_model, state_names
@@ -94,7 +94,7 @@ def fit_model(demos: list[Demonstration], config: TrainConfig) -> tuple[TrainedM
         hsmm, em_history = fit_em(hsmm, sequences, config.rate_hz, config.em_iterations, fit)
     offset_m = np.mean([transfer_offset(d) for d in at_rate], axis=0)
     model = TrainedModel(hsmm, config.layout, normaliser, dist_ref_m, config.rate_hz, offset_m,
-                         np.repeat(np.arange(len(PHASE_NAMES)), per_phase),
+                         sub_state_phases(len(PHASE_NAMES), per_phase),
                          np.mean([holding_offset(d) for d in at_rate], axis=0))
     marginal = hsmm.marginal(model.input_dims)
     table_joint, table_in = hsmm.duration_table(config.rate_hz), marginal.duration_table(config.rate_hz)

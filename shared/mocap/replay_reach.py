@@ -55,6 +55,9 @@ class ReplayThenReceiver(MocapSource):
         self._params = params
         self._handoff_distance_m = handoff_distance_m
         self.handoffs = 0
+        first = DemonstrationReplay(demonstration).next_frame(0.0)
+        assert first is not None  # a fresh replay always has its first sample
+        self._start_hands = (first.left, first.right)
         self._restart()
         self._waiting = True
 
@@ -75,10 +78,8 @@ class ReplayThenReceiver(MocapSource):
 
     def _waiting_frame(self, now_s: float) -> MocapFrame:
         """The take's first hands, held: the person stands ready for the next handover."""
-        first = DemonstrationReplay(self._demonstration).next_frame(now_s)
-        assert first is not None  # a fresh replay always has its first sample
-        return MocapFrame(time_s=now_s, left=first.left, right=first.right, phase=Phase.IDLE,
-                          height_m=self._params.height_m)
+        left, right = self._start_hands
+        return MocapFrame(time_s=now_s, left=left, right=right, phase=Phase.IDLE, height_m=self._params.height_m)
 
     def counts(self) -> dict[str, int]:
         return {"receiver_handoffs": self.handoffs}
