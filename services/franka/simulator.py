@@ -28,6 +28,8 @@ DEFAULT_HOSTS = ("127.0.0.2", "127.0.0.3")
 TICK_S = 0.001  # franky-sim steps its physics and the protocol at 1 kHz
 _REANCHOR_S = 0.05
 _SPACING_M = 3.0
+_REPORT_S = 1.0  # a second of wall clock in which simulated time fell behind is reported
+_SLOW_FACTOR = 0.9
 
 
 def serve(hosts: tuple[str, ...], stop: threading.Event, *, ready=lambda: None) -> tuple[int, float]:
@@ -45,8 +47,8 @@ def serve(hosts: tuple[str, ...], stop: threading.Event, *, ready=lambda: None) 
             if bound != list(hosts):
                 raise OSError(f"franky-sim bound {bound}, expected {list(hosts)} (address in use?)")
             ready()
-            deadline = started = time.monotonic()
-            ticks = 0
+            deadline = started = window_start = time.monotonic()
+            ticks = window_ticks = 0
             while not stop.is_set():
                 for robot_server in server.robot_servers:
                     robot_server.process_commands()
@@ -54,6 +56,14 @@ def serve(hosts: tuple[str, ...], stop: threading.Event, *, ready=lambda: None) 
                 for robot_server in server.robot_servers:
                     robot_server.send_state()
                 ticks += 1
+                window_ticks += 1
+                now = time.monotonic()
+                if now - window_start >= _REPORT_S:
+                    factor = window_ticks * TICK_S / (now - window_start)
+                    if factor < _SLOW_FACTOR:  # the driver streams against the wall clock
+                        print(f"franky-sim at {factor:.2f}x real time for {now - window_start:.1f} s "
+                              f"({now - started:.1f} s after start)", file=sys.stderr, flush=True)
+                    window_start, window_ticks = now, 0
                 deadline += TICK_S
                 wait_s = deadline - time.monotonic()
                 if wait_s > 0:

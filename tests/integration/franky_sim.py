@@ -5,10 +5,12 @@ from __future__ import annotations
 import signal
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -25,6 +27,10 @@ class FrankySim:
     def __init__(self, hosts: tuple[str, ...]) -> None:
         self.hosts = hosts
         self.process: subprocess.Popen | None = None
+        # Its stderr goes to a file, not a pipe: a pipe nobody reads fills and then blocks
+        # the simulator's 1 kHz loop, and the file says afterwards when it ran slow
+        # (it is deleted with this object).
+        self.log = tempfile.NamedTemporaryFile("w+", prefix="franky-sim-", suffix=".log")
 
     def start(self, timeout_s: float = 60.0) -> None:
         """Start and wait for it to serve; skip the test (with franky-sim's words) if it cannot."""
@@ -35,17 +41,22 @@ class FrankySim:
             pytest.skip(f"franky-sim or franky is not installed: {error}")
         self.process = subprocess.Popen(
             [sys.executable, "-m", "services.franka.simulator", "--hosts", ",".join(self.hosts)],
-            cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+            cwd=REPO, stdout=subprocess.PIPE, stderr=self.log, text=True)
         ready = threading.Event()
         threading.Thread(target=lambda: (self.process.stdout.readline(), ready.set()), daemon=True).start()
         deadline = time.monotonic() + timeout_s
         while not ready.wait(0.1):
             if self.process.poll() is not None:
-                reason = self.process.stderr.read().strip().splitlines()[-1:] or ["no output"]
+                reason = self.said().splitlines()[-1:] or ["no output"]
                 pytest.skip(f"franky-sim did not start on {self.hosts}: {reason[0]}")
             if time.monotonic() > deadline:
                 self.stop()
                 pytest.skip(f"franky-sim did not serve on {self.hosts} within {timeout_s} s")
+
+    def said(self) -> str:
+        """What franky-sim wrote to stderr so far (errors, stretches slower than real time)."""
+        self.log.flush()
+        return Path(self.log.name).read_text().strip()
 
     def stop(self) -> None:
         if self.process is not None and self.process.poll() is None:

@@ -91,7 +91,7 @@ def test_driver_tracks_a_moving_stream_stops_when_it_goes_silent_and_resumes_wit
         time.sleep(4.0)
         times, q = probe.trace.q_between(start + 1.0, start + 4.0)
         moving = [0, 3, 7, 10]
-        lags = np.arange(0.0, 0.4, 0.005)
+        lags = np.arange(0.0, 0.5, 0.005)  # up to a quarter of the wave's period
         signal = np.sqrt(np.mean((np.array([wave(t) for t in times]) - hold)[:, moving] ** 2))
         errors = [np.sqrt(np.mean((q - np.array([wave(t - lag) for t in times]))[:, moving] ** 2)) for lag in lags]
         best = int(np.argmin(errors))
@@ -100,7 +100,8 @@ def test_driver_tracks_a_moving_stream_stops_when_it_goes_silent_and_resumes_wit
         # bench/bench_franka.py measures instead of a timed assert here.
         streams = [e.detail for e in probe.trace.events_of("franka_stream")]
         assert errors[best] < 0.35 * signal, (
-            f"tracking RMS error {errors[best]:.4f} rad (wave RMS {signal:.3f}) at lag {lags[best]:.3f} s; {streams}")
+            f"tracking RMS error {errors[best]:.4f} rad (wave RMS {signal:.3f}) at lag {lags[best]:.3f} s; "
+            f"{streams}; franky-sim said: {arms.said() or 'nothing'}")
         assert np.all(np.ptp(q[:, moving], axis=0) > 0.8 * 2 * 0.15)
         still = [j for j in range(14) if j not in moving]
         assert np.max(np.abs(q[:, still] - hold[still])) < 0.02  # the other joints hold
