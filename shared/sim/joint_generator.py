@@ -78,6 +78,9 @@ STREAM_VELOCITY_SHARE = 0.9
 """A stream is extrapolated only while it asks at most this share of each joint's velocity
 limit, so the generator always has speed in hand to close a gap (on a late command); a
 faster one is a jump, and its commands are targets at rest."""
+_NUDGE_SHARES = (0.0, 1e-4, 1e-2, 1e-1)
+"""Shares of one cycle's jerk-limited acceleration change by which ``_plan`` moves a state
+Ruckig cannot plan from toward zero acceleration, tried in turn (0: the state as it is)."""
 
 
 @dataclass(frozen=True)
@@ -221,7 +224,7 @@ class JointGenerator:
             inp.max_acceleration, inp.max_jerk = limits[2].tolist(), limits[3].tolist()
             inp.target_acceleration = self._target_acceleration.tolist()
             self._frame = frame
-        _plan(self._ruckig, inp, self._output)
+        _plan(self._ruckig, inp, self._output, self._cycle_s)
         out = self._output
         out.pass_to_input(inp)
         self._cycles += 1
@@ -282,23 +285,34 @@ class JointGenerator:
         return bool((np.abs(position - self._middle) < self._free_half_range).all())
 
 
-def _plan(ruckig: Ruckig, inp: InputParameter, out: OutputParameter) -> None:
+def _plan(ruckig: Ruckig, inp: InputParameter, out: OutputParameter, cycle_s: float) -> None:
     """One Ruckig cycle, synchronised, or each joint on its own where synchronising fails.
 
     Ruckig's synchronisation can fail on degenerate inputs that are all but on target,
     e.g. at rest relative to a target that keeps a small acceleration (seen in the closed
-    loop: "error in step 2 ... t sync 0"); unsynchronised, every joint alone is solvable.
+    loop: "error in step 2 ... t sync 0"); unsynchronised, every joint alone is solvable
+    in exact arithmetic. In floating point even that can fail when a joint's state lies
+    on the very edge of its braking curve (seen: 6 urad from the target at 15.6 rad/s^2,
+    "error in step 1"). Then the current acceleration is moved toward zero by a growing
+    share of what the jerk limit allows in one cycle (``_NUDGE_SHARES``) and Ruckig is
+    asked again: in that cycle the jerk may exceed its limit by that share, at most 10 %.
     """
-    for synchronization in (Synchronization.Phase, Synchronization.No):
-        inp.synchronization = synchronization
-        try:
-            result = ruckig.update(inp, out)
-        except (RuckigError, ValueError) as error:  # ValueError: a result code the binding does not name
-            result, failure = None, error
-        if result in (Result.Working, Result.Finished):
-            inp.synchronization = Synchronization.Phase
-            return
-        failure = failure if result is None else result
+    failure: object = None
+    for share in _NUDGE_SHARES:
+        if share:
+            step = share * np.asarray(inp.max_jerk) * cycle_s
+            acceleration = np.asarray(inp.current_acceleration)
+            inp.current_acceleration = (acceleration - np.clip(acceleration, -step, step)).tolist()
+        for synchronization in (Synchronization.Phase, Synchronization.No):
+            inp.synchronization = synchronization
+            try:
+                result = ruckig.update(inp, out)
+            except (RuckigError, ValueError) as error:  # ValueError: a result code the binding does not name
+                result, failure = None, error
+            if result in (Result.Working, Result.Finished):
+                inp.synchronization = Synchronization.Phase
+                return
+            failure = failure if result is None else result
     inp.synchronization = Synchronization.Phase
     raise SolverError(f"joint generator: Ruckig found no trajectory: {failure}")
 

@@ -255,9 +255,39 @@ def test_a_degenerate_input_that_ruckig_cannot_synchronise_is_planned_joint_by_j
     inp.synchronization = Synchronization.Phase
     with pytest.raises(Exception, match="t sync"):  # the failure is Ruckig's own
         Ruckig(14, CYCLE_S).update(inp, OutputParameter(14))
-    _plan(ruckig, inp, out)
+    _plan(ruckig, inp, out, CYCLE_S)
     np.testing.assert_allclose(out.new_acceleration, target_acceleration, atol=1e-9)
     assert inp.synchronization == Synchronization.Phase  # synchronised again from the next plan
+
+
+def test_a_joint_on_the_edge_of_its_braking_curve_is_planned_after_a_jerk_limited_nudge() -> None:
+    """Captured from a closed-loop run that stopped the sim ("error in step 1"): joint 7 of the
+    left arm 6 urad from its target, braking at 15.6 rad/s^2 just as fast as its jerk limit
+    brings the velocity to zero. Ruckig fails on it, phase-synchronised and alone; nudged
+    toward zero acceleration by a share of one cycle's jerk, it plans."""
+    from ruckig import InputParameter, OutputParameter, Ruckig, RuckigError, Synchronization
+
+    from shared.sim.joint_generator import _plan
+
+    def logged() -> InputParameter:
+        inp = InputParameter(1)
+        inp.current_position, inp.current_velocity = [6.337294089053813e-06], [-0.01215787396221998]
+        inp.current_acceleration = [15.57879949571065]
+        inp.target_position, inp.target_velocity, inp.target_acceleration = [0.0], [0.0], [0.001156409502556244]
+        inp.max_velocity, inp.min_velocity = [2.70345292697626], [-2.51654707302374]
+        inp.max_acceleration, inp.max_jerk = [20.0], [10000.0]
+        return inp
+
+    for synchronization in (Synchronization.Phase, Synchronization.No):
+        inp = logged()
+        inp.synchronization = synchronization
+        with pytest.raises(RuckigError, match="step 1"):  # the failure is Ruckig's own
+            Ruckig(1, CYCLE_S).update(inp, OutputParameter(1))
+    inp, out = logged(), OutputParameter(1)
+    _plan(Ruckig(1, CYCLE_S), inp, out, CYCLE_S)
+    jerk = abs(out.new_acceleration[0] - 15.57879949571065) / CYCLE_S
+    assert jerk <= 1.1 * 10000.0  # the nudge's share on top of the limit, for this cycle only
+    assert abs(out.new_position[0]) < 1e-4 and abs(out.new_velocity[0]) < 0.02
 
 
 def test_the_same_stream_gives_the_same_reference() -> None:
