@@ -37,24 +37,25 @@ def test_closed_loop_handovers_succeed_without_drops(tmp_path, controller, heigh
     assert summary["grip_width_err_mm"]["max"] < 1.0, summary["per_handover"]
 
 
-# The human givers' pace: peak hand speed while holding over theirs (0.51 m/s, model card).
-# Measured with 4 handovers: 0.87 at 1.55 m; 0.69-0.78 at 1.95 m, where this synthetic tall
-# receiver rests its hands high and starts late, and the HSMM (trained on one 1.67 m
-# receiver) cruises at an early sub-state's speed while it waits. 0.8 is issue 9's target;
-# at 1.95 m it is not met yet, and the bound below guards what holds (the old one-state
-# model, or the 1 cm plan lead, gave 0.45-0.6).
+# The human givers' pace: peak hand speed while holding over theirs (0.51 m/s, model card),
+# the median over the handovers. Over 4 handovers it scattered by +-0.12 between runs
+# (0.71-0.96 at 1.55 m), over 10 (what this test runs) 0.87-0.88 at 1.55 m and 0.71-0.75
+# at 1.95 m, where this synthetic tall receiver reaches fast (peaks near 1 m/s) and meets
+# the object after a short giver reach (giver share 0.28-0.33, humans 0.43), and the HSMM
+# was trained on one 1.67 m receiver. 0.8 is issue 9's target; at 1.95 m it is not met yet, and the bound below guards
+# what holds (the old one-state model, or the 1 cm plan lead, gave 0.45-0.6).
 HUMAN_PACE = {1.55: 0.8, 1.95: 0.6}
 
 
 @pytest.mark.parametrize("height_m", sorted(HUMAN_PACE))
 def test_hsmm_hands_over_at_a_human_givers_pace(tmp_path, height_m):
     result = run_cli(
-        "demo", "--handovers", "4", "--controller", "hsmm", "--receiver-height", str(height_m),
-        "--objects", "clothes,book", "--out", str(tmp_path), "--json", timeout_s=400,
+        "demo", "--handovers", "10", "--controller", "hsmm", "--receiver-height", str(height_m),
+        "--objects", "clothes,book", "--out", str(tmp_path), "--json", timeout_s=600,
     )
     assert result.returncode == 0, result.stderr[-3000:]
     summary = json.loads(result.stdout)
-    assert summary["succeeded"] == 4, summary["per_handover"]
+    assert summary["succeeded"] == 10, summary["per_handover"]
     likeness = summary["human_likeness"]
     assert likeness["peak_speed_ratio"] >= HUMAN_PACE[height_m], likeness
     assert 0.6 <= likeness["reach_duration_ratio"] <= 1.4, likeness
