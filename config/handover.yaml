@@ -47,7 +47,6 @@ ik:                      # PlaCo whole-body IK
   orientation_weight: 0.1
   posture_weight: 0.0001
   regularization_weight: 0.001
-  manipulability_weight: 0.3      # keep the arms away from a singular wrist, which caps the hands' speed (docs/robot.md)
   hold_orientation_weight: 30.0   # keep the hands' relative orientation while holding
   hold_position_weight: 1000.0    # and their relative position
   hold_level_weight: 10.0         # and each finger axis in its world direction (object level)

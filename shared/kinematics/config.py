@@ -31,14 +31,6 @@ class IkConfig:
         direction it had when the hold began (vertical in the holding posture), so
         the pair cannot roll together about the grip axis and tip the object: a
         person hands over a tray level. 0 disables the task.
-    manipulability_weight: a soft task (placo's) pushing each arm toward configurations
-        where its TCP can move and turn in every direction (Yoshikawa's measure of its
-        6-D Jacobian). Holding an object fixes the hands' orientation, and a long, high
-        reach drives the wrists toward a singular configuration, where the joints' speed
-        limits make the hands fall behind and their commands bend the grip. The task
-        pulls the hands off their targets in proportion to its weight: 0.3 keeps the
-        reach and hold bounds (1 mm, 0.5 degrees), 1.0 does not. 0 disables it
-        (docs/robot.md: what it changes, measured).
     velocity_scale: fraction of the URDF joint velocity limits the IK may use; the
         bound applies to consecutive commands, since the servos lag their command
         and a bound from the measured q would cap the arm far below its speed.
@@ -56,7 +48,6 @@ class IkConfig:
     orientation_weight: float = 0.1
     posture_weight: float = 1e-4
     regularization_weight: float = 1e-3
-    manipulability_weight: float = 0.3
     self_collisions: bool = True
     self_collision_margin_m: float = 0.02
     self_collision_trigger_m: float = 0.08
@@ -77,8 +68,7 @@ class IkConfig:
             if not (math.isfinite(value) and value > 0):
                 raise ConfigError(f"IkConfig.{name}={value} must be finite and > 0")
         non_negative = ("orientation_weight", "posture_weight", "regularization_weight", "self_collision_margin_m",
-                        "hold_orientation_weight", "hold_position_weight", "hold_level_weight",
-                        "manipulability_weight")
+                        "hold_orientation_weight", "hold_position_weight", "hold_level_weight")
         for name in non_negative:
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):

@@ -97,9 +97,6 @@ class BimanualIK:
             axis = solver.add_axisalign_task(frame, _APPROACH_AXIS, approach)
             axis.configure(f"{frame}_approach", "soft", max(cfg.orientation_weight, 1e-12))
             self._axis_tasks.append(axis)
-            if cfg.manipulability_weight > 0:
-                dexterity = solver.add_manipulability_task(frame, "both", 1.0)
-                dexterity.configure(f"{frame}_manipulability", "soft", cfg.manipulability_weight)
         posture = solver.add_joints_task()
         posture.set_joints(dict(zip(self.model.joint_names, map(float, self._rest))))
         posture.configure("posture", "soft", max(cfg.posture_weight, 1e-12))

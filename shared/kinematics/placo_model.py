@@ -53,7 +53,6 @@ class PlacoBimanual:
         self._pin_data = self.robot.model.createData()
         self._geometry_data = pin.GeometryData(self.robot.collision_model)
         self.q_index = np.array([self.robot.get_joint_offset(n) for n in self.joint_names])
-        self.v_index = np.array([self.robot.get_joint_v_offset(n) for n in self.joint_names])
         self.set_q(np.clip(np.zeros(14), self.limits.lower, self.limits.upper))
 
     def _load_pairs(self, mount: MountConfig, prune_beyond_m: float | None) -> None:
@@ -83,17 +82,6 @@ class PlacoBimanual:
     def tcp_positions(self) -> tuple[np.ndarray, np.ndarray]:
         """World TCP positions (m) of the current state."""
         return tuple(np.array(self.robot.get_T_world_frame(f)[:3, 3]) for f in self.tcp_frames)  # type: ignore[return-value]
-
-    def dexterity(self) -> tuple[float, float]:
-        """Per arm (left, right), the smallest singular value of its TCP's 6-D Jacobian in
-        the current state: how far the arm is from a configuration in which some hand
-        motion (a translation or a turn) needs unbounded joint speed."""
-        values = []
-        for side, frame in enumerate(self.tcp_frames):
-            jacobian = self.robot.frame_jacobian(frame, "local_world_aligned")
-            arm = jacobian[:, self.v_index[7 * side: 7 * side + 7]]
-            values.append(float(np.linalg.svd(arm, compute_uv=False)[-1]))
-        return values[0], values[1]
 
     def min_arm_distance_m(self) -> float:
         """Smallest left-vs-right geometry distance of the current state (inf without pairs)."""

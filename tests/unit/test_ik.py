@@ -211,31 +211,3 @@ def test_without_the_level_task_the_pair_rolls_on_the_same_path() -> None:
     ik = BimanualIK(IkConfig(hold_level_weight=0.0, self_collisions=False))
     qs, _, _ = _diagonal_hold(ik)
     assert _finger_axis_tilt_deg(ik, qs, np.array(ik.config.rest_posture_rad)) > 2.0
-
-
-def _high_reach(ik: BimanualIK) -> tuple[float, float, float]:
-    """Hold at rest and carry the grip 25 cm forward and 6 cm up in 0.6 s (a human giver's
-    pace), perfect servos. (smallest singular value of either arm's 6-D Jacobian on the way,
-    largest lag of the hand centre behind its target [m], final lag [m])."""
-    q = np.array(ik.config.rest_posture_rad)
-    ik.hold(q)
-    left0, right0 = ik.tcp_positions(q)
-    dt_s, steps = 1 / 120, 72
-    sigmas, lags = [], []
-    for k in range(1, steps + 30):
-        shift = np.array([0.25, 0.0, 0.06]) * min(k / steps, 1.0)
-        q = ik.step(left0 + shift, right0 + shift, left0 - right0, q, dt_s).q
-        left, right = ik.tcp_positions(q)
-        sigmas.append(min(ik.model.dexterity()))
-        lags.append(float(np.linalg.norm(0.5 * (left + right - left0 - right0) - shift)))
-    return min(sigmas), max(lags), lags[-1]
-
-
-def test_the_manipulability_task_keeps_a_high_reach_away_from_the_singular_wrist() -> None:
-    """Holding fixes the hands' orientation; without the task this reach runs the wrists
-    toward a singularity, where the joints' speed limits make the hands fall behind."""
-    plain_sigma, plain_lag, _ = _high_reach(BimanualIK(IkConfig(manipulability_weight=0.0)))
-    sigma, lag, final_lag = _high_reach(BimanualIK(IkConfig()))
-    assert plain_sigma < 0.05 and sigma > 1.5 * plain_sigma
-    assert lag < 0.7 * plain_lag
-    assert final_lag < IkConfig().reach_tol_m  # and still arrives
