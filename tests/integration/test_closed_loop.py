@@ -42,8 +42,9 @@ def test_closed_loop_handovers_succeed_without_drops(tmp_path, controller, heigh
 # (0.71-0.96 at 1.55 m), over 10 (what this test runs) 0.86-0.91 at 1.55 m and 0.71-0.80
 # at 1.95 m, where this synthetic tall receiver reaches fast (peaks near 1 m/s) and meets
 # the object after a short giver reach (giver share 0.27-0.38, humans 0.43), and the HSMM
-# was trained on one 1.67 m receiver. 0.8 is issue 9's target; at 1.95 m it is not met yet, and the bound below guards
-# what holds (the old one-state model, or the 1 cm plan lead, gave 0.45-0.6).
+# was trained on one 1.67 m receiver. 0.8 is issue 9's target; at 1.95 m it is not met
+# yet, and the bound below guards what holds (the old one-state model, or the 1 cm plan
+# lead, gave 0.45-0.6).
 HUMAN_PACE = {1.55: 0.8, 1.95: 0.6}
 
 
