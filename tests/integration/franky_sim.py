@@ -88,6 +88,12 @@ class Trace:
         rows = [(s.stamp if stamps else t, s.q) for t, s in self.states if start_s <= t < end_s]
         return np.array([t for t, _ in rows]), np.array([q for _, q in rows])
 
+    def q_stamped(self, start_s: float, end_s: float) -> tuple[np.ndarray, np.ndarray]:
+        """(stamps, q (n, 14)) of the states the driver stamped in [start_s, end_s) (wall
+        clock): when the arms were where they were, however late the probe received it."""
+        rows = [(s.stamp, s.q) for _, s in self.states if start_s <= s.stamp < end_s]
+        return np.array([t for t, _ in rows]), np.array([q for _, q in rows])
+
 
 class Probe:
     """A bus participant that records ``robot/state`` and events and can stream commands."""
@@ -118,7 +124,8 @@ class Probe:
         self.node.close()
 
     def stream(self, command: Callable[[float], tuple[np.ndarray, list[float]]] | None) -> None:
-        """Publish ``command(t)`` (q (14,), gripper [2]) at 50 Hz from now on; None stops."""
+        """Publish ``command(t)`` (q (14,), gripper [2]) at 50 Hz from now on, ``t`` the wall
+        clock when it is sent (the clock of the states' stamps); None stops."""
         with self._lock:
             self._command = command
 
@@ -153,7 +160,7 @@ class Probe:
             with self._lock:
                 command = self._command
             if command is not None:
-                q, gripper = command(time.monotonic())
+                q, gripper = command(time.time())
                 self._publish.put(RobotCommand(q=np.asarray(q).tolist(), gripper=list(gripper)))
             next_s += 0.02
             time.sleep(max(0.0, next_s - time.monotonic()))

@@ -85,11 +85,11 @@ def test_driver_tracks_a_moving_stream_stops_when_it_goes_silent_and_resumes_wit
         hold = _still(probe, 20.0)
         amplitude = np.zeros(14)
         amplitude[[0, 3, 7, 10]] = 0.15  # both shoulders and elbows, 0.15 rad at 0.5 Hz
-        start = time.monotonic()
+        start = time.time()  # the wave and the states' stamps share the wall clock
         wave = lambda t: hold + amplitude * np.sin(np.pi * (t - start))  # noqa: E731
         probe.stream(lambda t: (wave(t), [0.0, 0.0]))
-        time.sleep(4.0)
-        times, q = probe.trace.q_between(start + 1.0, start + 4.0)
+        time.sleep(4.5)
+        times, q = probe.trace.q_stamped(start + 1.0, start + 4.0)
         moving = [0, 3, 7, 10]
         lags = np.arange(0.0, 0.5, 0.005)  # up to a quarter of the wave's period
         signal = np.sqrt(np.mean((np.array([wave(t) for t in times]) - hold)[:, moving] ** 2))
