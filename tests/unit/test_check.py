@@ -1,4 +1,11 @@
-"""``handover check`` on the golden recordings: exact as recorded, and it finds deliberate changes."""
+"""``handover check`` on the golden recordings: exact as recorded, and it finds deliberate changes.
+
+"Exact" means within :data:`CROSS_CPU_M`: on the machine that recorded a golden the
+stages rebuild it bit for bit, but another CPU's numeric kernels round differently in the
+last bits (measured on an AMD EPYC against goldens recorded on an Intel Xeon: 2e-14 in the
+HSMM's phases, 3e-17 m in the baseline, 7.5e-11 rad in the IK's QP solution). A changed
+configuration value moves its stage by orders of magnitude more.
+"""
 
 from __future__ import annotations
 
@@ -19,6 +26,7 @@ GOLDEN = Path(__file__).resolve().parents[1] / "golden"
 HSMM = GOLDEN / "hsmm-clothes.mcap"
 BASELINE = GOLDEN / "baseline-book.mcap"
 STAGE_KEYS = ("plan/hands", "plan/grip", "robot/command")
+CROSS_CPU_M = 1e-9  # the check's default tolerance; what rounding on another CPU stays within
 
 
 def _stages(report) -> dict[str, object]:
@@ -26,7 +34,7 @@ def _stages(report) -> dict[str, object]:
 
 
 @pytest.mark.parametrize(("golden", "controller"), [(HSMM, "hsmm"), (BASELINE, "baseline")])
-def test_a_golden_recording_rebuilds_bit_for_bit(golden, controller):
+def test_a_golden_recording_rebuilds_exactly(golden, controller):
     report = check_recording(golden)
     assert report.ok, report.as_dict()
     stages = _stages(report)
@@ -34,7 +42,7 @@ def test_a_golden_recording_rebuilds_bit_for_bit(golden, controller):
     assert stages["plan/hands"].service == controller
     for stage in stages.values():
         assert stage.stats.compared == stage.outputs > 50
-        assert stage.stats.max == 0.0 and not stage.skipped
+        assert stage.stats.max <= CROSS_CPU_M and not stage.skipped
     assert report.problems == []
 
 
@@ -50,7 +58,7 @@ def test_a_changed_config_value_fails_and_names_the_stage_it_changes(override, s
     assert first.stats.first.difference > 1e-9
     # every other stage is fed its own recorded inputs: still exact
     others = [stage for stage in report.stages if stage.service != service]
-    assert len(others) == 2 and all(stage.stats.max == 0.0 for stage in others)
+    assert len(others) == 2 and all(stage.stats.max <= CROSS_CPU_M for stage in others)
 
 
 def _cli(capsys, *args: str) -> tuple[int, str]:
@@ -145,7 +153,7 @@ def test_outputs_whose_inputs_are_missing_are_skipped_with_the_reason(tmp_path):
     reasons = " ".join(planning.skipped)
     assert "names a robot/state the recording does not hold" in reasons
     assert "state before it is unknown" in reasons  # the planner's state after a lost step is unknown
-    assert planning.stats.max == 0.0 and planning.stats.compared > 10
+    assert planning.stats.max <= CROSS_CPU_M and planning.stats.compared > 10
 
 
 def test_a_recording_without_configuration_is_rebuilt_with_the_recorders_and_says_so(tmp_path):
