@@ -11,6 +11,7 @@ differentiator so the online step object reproduces the batch features exactly.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -171,7 +172,12 @@ def output_features(demo: Demonstration, smooth_s: float = 0.1) -> NDArray[np.fl
 
 class OnlineFeatures:
     """Step object computing one input vector per observation, equal to the batch
-    :func:`input_features`; state is a fixed window of recent receiver positions."""
+    :func:`input_features`; state is a fixed window of recent receiver positions.
+
+    It runs once per control cycle on single 3-vectors, where numpy's per-call overhead is
+    the whole cost: the window is updated in place and the distances are taken in plain
+    floats (:func:`_distances_m`), the same arithmetic in the same order as the batch's.
+    """
 
     def __init__(self, layout: FeatureLayout, rate_hz: float, dist_ref_m: NDArray[np.float64]) -> None:
         if not rate_hz > 0:
@@ -193,12 +199,33 @@ class OnlineFeatures:
     def step(self, receiver_left: NDArray[np.float64], receiver_right: NDArray[np.float64],
              giver_left: NDArray[np.float64], giver_right: NDArray[np.float64], obj: NDArray[np.float64]) -> NDArray[np.float64]:
         """Input features for this sample (all arguments (3,) metres, robot world frame)."""
-        receiver = np.concatenate([receiver_left, receiver_right])
-        if not self._started:
-            self._window[:] = receiver
+        window = self._window
+        if self._started:
+            window[1:] = window[:-1]
+        window[0, :3], window[0, 3:] = receiver_left, receiver_right
+        if not self._started:  # the first sample fills the window: the receiver has been still
+            window[1:] = window[0]
             self._started = True
-        self._window[1:] = self._window[:-1]
-        self._window[0] = receiver
-        vel = self._coef @ self._window * self.rate_hz
-        return _blocks(self.layout, receiver, vel, np.concatenate([giver_left, giver_right]), np.asarray(obj, float),
-                       self.dist_ref_m)
+        vel = self._coef @ window * self.rate_hz
+        parts: list[object] = []
+        for block in self.layout.inputs:
+            if block == "receiver_pos":
+                parts.append(window[0])
+            elif block == "receiver_vel":
+                parts.append(vel)
+            elif block == "giver_pos":
+                parts += (giver_left, giver_right)
+            else:
+                parts.append(_distances_m(window[0].tolist(), np.concatenate([giver_left, giver_right]).tolist(),
+                                          np.asarray(obj, float).tolist(), self.dist_ref_m.tolist()))
+        return np.concatenate(parts, dtype=float)
+
+
+def _distances_m(receiver: list[float], giver: list[float], obj: list[float], ref_m: list[float]) -> list[float]:
+    """:func:`distances` minus ``ref_m`` for one sample, in plain floats (hands left xyz then right
+    xyz). Same operations in the same order as the array version (a row of three squares is
+    summed left to right), so the same bits, at a fraction of numpy's per-call cost."""
+    g_mid = [0.5 * (a + b) for a, b in zip(giver[:3], giver[3:])]
+    r_mid = [0.5 * (a + b) for a, b in zip(receiver[:3], receiver[3:])]
+    gaps = ([a - b for a, b in zip(g_mid, r_mid)], [a - b for a, b in zip(obj, g_mid)], [a - b for a, b in zip(obj, r_mid)])
+    return [math.sqrt(x * x + y * y + z * z) - ref for (x, y, z), ref in zip(gaps, ref_m)]

@@ -85,12 +85,19 @@ def backward(params: HsmmParams, log_b: NDArray[np.float64], table: DurationTabl
 
 
 def _logsumexp_rows(x: NDArray[np.float64]) -> NDArray[np.float64]:
-    """log sum exp over axis 0; scipy's generic version costs ~20x more per online step.
-    Falls back to scipy where a column holds no finite value (its answer is -inf)."""
-    peak = x.max(axis=0)
-    if not np.isfinite(peak.sum()):
+    """log sum exp over axis 0, overwriting ``x`` (the online step's scratch); scipy's generic
+    version costs ~20x more per online step. Falls back to scipy where a column holds no finite
+    value (its answer is -inf). The ufuncs are called directly (``np.maximum.reduce`` is what
+    ``x.max`` runs, minus its wrapper): same arithmetic in the same order, fewer microseconds."""
+    peak = np.maximum.reduce(x, axis=0)
+    if not math.isfinite(np.add.reduce(peak, axis=None)):
         return logsumexp(x, axis=0)
-    return np.log(np.exp(x - peak).sum(axis=0)) + peak
+    np.subtract(x, peak, out=x)
+    np.exp(x, out=x)
+    total = np.add.reduce(x, axis=0)
+    np.log(total, out=total)
+    total += peak
+    return total
 
 
 def _logsumexp_small(values: list[float]) -> float:
@@ -104,10 +111,15 @@ class OnlineForward:
     """One forward step per observation with O(K*D) work and memory, independent of t.
 
     State: ``base[d]`` = log S_{t-d}(j) + sum_{s=t-d..t} log b_j(y_s) for the last D
-    segment starts (newest first), updated in place each step (shift by one, add the new
-    emission) instead of re-summing the window. Values are kept relative to the running
+    segment starts (newest first), updated each step (shift by one, add the new emission)
+    instead of re-summing the window. Values are kept relative to the running
     log-likelihood, so nothing drifts however long it runs. The duration pmf and survival
     tables are stacked so one reduction yields both F_t and A_t.
+
+    Per-step cost is numpy's per-call overhead, not arithmetic (K x D is a few hundred
+    numbers), so the step makes as few calls as it can and allocates no large temporaries:
+    the shifted window is written into a second buffer (the two swap roles each step, no
+    overlapping copy) and the reductions run in preallocated scratch arrays.
     """
 
     def __init__(self, params: HsmmParams, rate_hz: float) -> None:
@@ -117,7 +129,10 @@ class OnlineForward:
         self._log_t = _log_transition(params)
         self._log_pi = _log_init(params)
         self._log_end_and_survival = np.stack([self.table.log_pmf, self.table.log_survival], axis=1)  # (D, 2, K)
-        self._base = np.zeros((self.table.max_steps, params.n_states))
+        shape = (self.table.max_steps, params.n_states)
+        self._base, self._spare = np.zeros(shape), np.zeros(shape)
+        self._window_terms = np.empty_like(self._log_end_and_survival)
+        self._transition_terms = np.empty_like(self._log_t)
         self.reset()
 
     def reset(self) -> None:
@@ -133,15 +148,17 @@ class OnlineForward:
     def step(self, log_b_t: NDArray[np.float64]) -> NDArray[np.float64]:
         """Consume one (K,) emission log-likelihood; return h_t (K,)."""
         n = self._seen = min(self._seen + 1, self.table.max_steps)
-        base = self._base[:n]
-        base[1:] = base[:-1] + (log_b_t - self._last_c)  # older starts: rescale by the last step's c
-        base[0] = self._next_start + log_b_t
-        log_end, log_occ = _logsumexp_rows(base[:, None, :] + self._log_end_and_survival[:n])
+        older, base = self._base, self._spare
+        np.add(older[: n - 1], log_b_t - self._last_c, out=base[1:n])  # older starts: rescale by the last step's c
+        np.add(self._next_start, log_b_t, out=base[0])
+        self._base, self._spare = base, older
+        terms = np.add(base[:n, None, :], self._log_end_and_survival[:n], out=self._window_terms[:n])
+        log_end, log_occ = _logsumexp_rows(terms)
         c = _logsumexp_small(log_occ.tolist())
         if not math.isfinite(c):  # observation impossible under every state: restart from the prior
             self.reset()
             return self.params.init.copy()
         self.log_likelihood += c
         self._last_c = c
-        self._next_start = _logsumexp_rows((log_end - c)[:, None] + self._log_t)
+        self._next_start = _logsumexp_rows(np.add((log_end - c)[:, None], self._log_t, out=self._transition_terms))
         return np.exp(log_occ - c)

@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from shared.learning.features import OnlineFeatures, facing_receiver_hands
+from shared.learning.features import OUTPUT_DIM, OnlineFeatures, facing_receiver_hands
 from shared.learning.forward import OnlineForward
 from shared.learning.gmr import GmrRegressor
 from shared.learning.model import TrainedModel
-from shared.planning.base import IntegratingPlanner
+from shared.planning.base import IntegratingPlanner, vector_norm
 from shared.planning.limits import PlanLimits
 
 
@@ -54,6 +54,13 @@ class HsmmPlanner(IntegratingPlanner):
         self.max_speed_mps = max_speed_mps
         self.transfer_coupling_s = transfer_coupling_s
         self._marker_shift = model.holding_offset_m.copy() if tcp_hands else np.zeros(3)
+        self._transfer_offset_m = (model.transfer_offset_m - np.tile(self._marker_shift, 2)).tolist()
+        """(6,) the coupling's offset from the facing receiver hands, in the plan's (TCP or marker)
+        coordinates: fixed by the model, so computed once rather than every step."""
+        n_in = model.layout.input_dim
+        self._input_dims, self._output_dims = slice(0, n_in), slice(n_in, n_in + OUTPUT_DIM)
+        """The model's ``input_dims`` / ``output_dims`` as slices: the same entries, without
+        building and fancy-indexing an index array every step."""
         self._features = OnlineFeatures(model.layout, rate, model.dist_ref_m)
         self._forward = OnlineForward(model.hsmm.marginal(model.input_dims), rate)
         self._gmr = GmrRegressor.from_joint(model.hsmm.means, model.hsmm.covs, model.input_dims, model.output_dims)
@@ -71,22 +78,28 @@ class HsmmPlanner(IntegratingPlanner):
 
     def _velocities(self, rl, rr, left, right, obj, robot_holds, contact_x_m):  # type: ignore[no-untyped-def]
         x = self._features.step(rl, rr, left - self._marker_shift, right - self._marker_shift, obj)
-        z = self.model.normaliser.apply(x, self.model.input_dims)
+        z = self.model.normaliser.apply(x, self._input_dims)
         h = self._forward.step(self._forward.params.log_emission(z))
-        v = self.model.normaliser.invert(self._gmr.predict(z, h), self.model.output_dims)
+        v = self.model.normaliser.invert(self._gmr.predict(z, h), self._output_dims)
         phase = self.model.phase_probabilities(h)
         if self.transfer_coupling_s is not None and robot_holds:
-            v = v + phase[TRANSFER] * self._coupling_gap(rl, rr, left, right, contact_x_m) / self.transfer_coupling_s
+            v = self._coupled(v, float(phase[TRANSFER]), rl, rr, left, right, contact_x_m)
         return self._clamp(v[:3]), self._clamp(v[3:]), phase
 
-    def _coupling_gap(self, rl: NDArray[np.float64], rr: NDArray[np.float64], left: NDArray[np.float64],
-                      right: NDArray[np.float64], contact_x_m: float | None) -> NDArray[np.float64]:
-        """(6,) from the plan to where the transfer offset puts the hands next to the receiver's."""
-        offset = self.model.transfer_offset_m - np.tile(self._marker_shift, 2)
+    def _coupled(self, v: NDArray[np.float64], p_transfer: float, rl: NDArray[np.float64], rr: NDArray[np.float64],
+                 left: NDArray[np.float64], right: NDArray[np.float64], contact_x_m: float | None) -> NDArray[np.float64]:
+        """``v`` plus ``p_transfer`` x (gap from the plan to where the transfer offset puts the
+        hands next to the receiver's) / ``transfer_coupling_s``. Plain floats on these 6-vectors:
+        the same operations per entry as on arrays, at a fifth of the cost."""
+        offset = self._transfer_offset_m
         if contact_x_m is not None:
-            offset[[0, 3]] = contact_x_m
-        return facing_receiver_hands(rl, rr) - offset - np.concatenate([left, right])
+            offset = [float(contact_x_m), *offset[1:3], float(contact_x_m), *offset[4:]]
+        facing = facing_receiver_hands(rl, rr).tolist()
+        plan = left.tolist() + right.tolist()
+        coupling_s = self.transfer_coupling_s
+        return np.array([vi + p_transfer * ((f - o) - q) / coupling_s  # type: ignore[operator]
+                         for vi, f, o, q in zip(v.tolist(), facing, offset, plan)])
 
     def _clamp(self, v: NDArray[np.float64]) -> NDArray[np.float64]:
-        speed = float(np.linalg.norm(v))
+        speed = vector_norm(v)
         return v if speed <= self.max_speed_mps else v * (self.max_speed_mps / speed)
