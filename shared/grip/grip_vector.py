@@ -10,6 +10,7 @@ neither stretched nor crushed. Among all such rotations we use the minimal one
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -30,13 +31,13 @@ def axis_angle_matrix(axis: np.ndarray, angle_rad: float) -> np.ndarray:
 
 
 def _minimal_axis_angle(
-    from_vec: np.ndarray, to_vec: np.ndarray, max_angle_rad: float
+    from_vec: Sequence[float], to_vec: Sequence[float], max_angle_rad: float
 ) -> tuple[tuple[float, float, float], float] | None:
     """Unit axis and (capped) angle of the smallest rotation turning ``from_vec``'s
     direction toward ``to_vec``'s; None for the identity. Plain floats: on 3-vectors
     they cost a tenth of numpy's per-call overhead, and this runs every grip cycle."""
-    ax, ay, az = (float(v) for v in from_vec)
-    bx, by, bz = (float(v) for v in to_vec)
+    ax, ay, az = map(float, from_vec)
+    bx, by, bz = map(float, to_vec)
     norm_a, norm_b = math.sqrt(ax * ax + ay * ay + az * az), math.sqrt(bx * bx + by * by + bz * bz)
     if norm_a <= _EPS or norm_b <= _EPS:
         return None
@@ -78,19 +79,29 @@ def next_grip_vector(
 ) -> np.ndarray:
     """g_i = T_i g_{i-1}, with T_i the minimal rotation optimised_diff_prev -> predicted_diff
     (Rodrigues' formula applied to the vector: the same rotation, no matrix built)."""
-    g = np.asarray(grip_prev, float)
+    return np.array(rotated_grip(grip_prev, optimised_diff_prev, predicted_diff, max_angle_rad))
+
+
+def rotated_grip(
+    grip_prev: Sequence[float],
+    optimised_diff_prev: Sequence[float],
+    predicted_diff: Sequence[float],
+    max_angle_rad: float = np.pi,
+) -> tuple[float, float, float]:
+    """:func:`next_grip_vector` in plain floats, for the grip step's fast path (which runs on
+    3-vectors every cycle, where numpy's per-call overhead is most of the cost)."""
+    gx, gy, gz = map(float, grip_prev)
     found = _minimal_axis_angle(optimised_diff_prev, predicted_diff, max_angle_rad)
     if found is None:
-        return g.copy()
+        return gx, gy, gz
     (kx, ky, kz), angle = found
-    gx, gy, gz = float(g[0]), float(g[1]), float(g[2])
     cos_a, sin_a = math.cos(angle), math.sin(angle)
     along = (kx * gx + ky * gy + kz * gz) * (1.0 - cos_a)
-    return np.array([
+    return (
         gx * cos_a + (ky * gz - kz * gy) * sin_a + kx * along,
         gy * cos_a + (kz * gx - kx * gz) * sin_a + ky * along,
         gz * cos_a + (kx * gy - ky * gx) * sin_a + kz * along,
-    ])
+    )
 
 
 def closed_form_hands(
@@ -102,6 +113,15 @@ def closed_form_hands(
     constant, so the midpoint shifts to the predicted midpoint and the hands sit
     at +-g/2 around it.
     """
-    mid = 0.5 * (np.asarray(pred_left, float) + np.asarray(pred_right, float))
-    half = 0.5 * np.asarray(grip, float)
-    return mid + half, mid - half
+    left, right = closed_form_floats(*(np.asarray(v, float).tolist() for v in (pred_left, pred_right, grip)))
+    return np.array(left), np.array(right)
+
+
+def closed_form_floats(
+    pred_left: Sequence[float], pred_right: Sequence[float], grip: Sequence[float]
+) -> tuple[list[float], list[float]]:
+    """:func:`closed_form_hands` on plain floats (the same operations per coordinate)."""
+    (lx, ly, lz), (rx, ry, rz), (gx, gy, gz) = pred_left, pred_right, grip
+    mx, my, mz = 0.5 * (lx + rx), 0.5 * (ly + ry), 0.5 * (lz + rz)
+    hx, hy, hz = 0.5 * gx, 0.5 * gy, 0.5 * gz
+    return [mx + hx, my + hy, mz + hz], [mx - hx, my - hy, mz - hz]

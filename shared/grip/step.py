@@ -3,6 +3,11 @@
 Strict because it steers the robot: anything that cannot be solved safely (NaN
 input, infeasible limits, solver failure) holds the last safe hands and says why
 in ``status``; it never raises on input.
+
+Hands and the grip vector are kept as plain floats between cycles: the fast path
+(closed form, then every inequality checked) is a few dozen float operations on
+3-vectors, where each numpy call would cost more than the arithmetic. Arrays are
+made for the QP and for the result.
 """
 
 from __future__ import annotations
@@ -15,8 +20,8 @@ import numpy as np
 
 from shared.errors import SolverError
 from shared.grip.config import GripConfig
-from shared.grip.constraints import GripConstraint, MinHeight, StepBound, WorkspaceBox
-from shared.grip.grip_vector import closed_form_hands, next_grip_vector
+from shared.grip.constraints import GripConstraint, Hand, MinHeight, StepBound, WorkspaceBox
+from shared.grip.grip_vector import closed_form_floats, rotated_grip
 from shared.grip.qp import GripQp
 
 
@@ -47,12 +52,20 @@ class GripResult:
         return self.status.startswith("held")
 
 
-def _as_vec3(value: object) -> np.ndarray | None:
+def _as_vec3(value: object) -> list[float] | None:
+    """``value`` as three finite floats, else None."""
     try:
         arr = np.asarray(value, dtype=float).reshape(-1)
     except (TypeError, ValueError):
         return None
-    return arr if arr.shape == (3,) and np.isfinite(arr).all() else None
+    if arr.shape != (3,):
+        return None
+    floats = arr.tolist()
+    return floats if all(map(math.isfinite, floats)) else None
+
+
+def _difference(a: Hand, b: Hand) -> list[float]:
+    return [x - y for x, y in zip(a, b)]
 
 
 class GripStep:
@@ -67,9 +80,9 @@ class GripStep:
             MinHeight(config.z_min_m),
         ]
         self.qp = GripQp(self.constraints, config.solver, direct=config.direct_solve)
-        self._left: np.ndarray | None = None
-        self._right: np.ndarray | None = None
-        self._grip = np.zeros(3)
+        self._left: Hand | None = None
+        self._right: Hand | None = None
+        self._grip: Hand = (0.0, 0.0, 0.0)
         self._width_m = 0.0
         self._last_solver_status = ""
 
@@ -79,8 +92,9 @@ class GripStep:
         if left is None or right is None:
             raise SolverError(f"GripStep.reset needs two finite 3-vectors, got {left0!r}, {right0!r}")
         self._left, self._right = left, right
-        self._grip = left - right
-        self._width_m = float(np.linalg.norm(self._grip))
+        grip = np.array(left) - np.array(right)
+        self._grip = grip.tolist()
+        self._width_m = float(np.linalg.norm(grip))
 
     def _max_rotation_rad(self) -> float:
         """Turn per cycle the step bound can follow: |Δg|_2 = 2|g|sin(θ/2) ≤ 2·step_max."""
@@ -88,24 +102,22 @@ class GripStep:
             return self.config.max_rotation_rad
         return min(self.config.max_rotation_rad, 2.0 * math.asin(self.config.step_max_m / self._width_m))
 
-    def _result(self, left: np.ndarray, right: np.ndarray, status: GripStatus, solver_status: str = "") -> GripResult:
+    def _result(self, left: Hand, right: Hand, status: GripStatus, solver_status: str = "") -> GripResult:
         width_error = abs(math.dist(left, right) - self._width_m)
-        return GripResult(left.copy(), right.copy(), self._grip.copy(), str(status), width_error, solver_status)
+        return GripResult(np.array(left), np.array(right), np.array(self._grip), str(status), width_error, solver_status)
 
-    def _violation_m(self, left: np.ndarray, right: np.ndarray) -> float:
-        return max(c.violation_m(left, right) for c in self.constraints)
+    def _violation_m(self, left: Hand, right: Hand) -> float:
+        return max([c.violation_m(left, right) for c in self.constraints])
 
-    def _solve(
-        self, p_left: np.ndarray, p_right: np.ndarray, grip: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray, GripStatus, str] | None:
+    def _solve(self, p_left: Hand, p_right: Hand, grip: Hand) -> tuple[Hand, Hand, GripStatus, str] | None:
         """Closed form when it satisfies every inequality, else the QP; None if infeasible."""
-        left, right = closed_form_hands(p_left, p_right, grip)
+        left, right = closed_form_floats(p_left, p_right, grip)
         if self.config.closed_form_fast_path and self._violation_m(left, right) <= self.config.feasibility_tol_m:
             return left, right, GripStatus.CLOSED_FORM, ""
-        solution = self.qp.solve(p_left, p_right, grip)
+        solution = self.qp.solve(np.array(p_left), np.array(p_right), np.array(grip))
         # Re-centre on g exactly: solver residuals would otherwise leak into the width.
-        left, right = closed_form_hands(solution.left, solution.right, grip)
-        if not np.all(np.isfinite(left)) or self._violation_m(left, right) > self.config.feasibility_tol_m:
+        left, right = closed_form_floats(solution.left.tolist(), solution.right.tolist(), grip)
+        if not all(map(math.isfinite, left + right)) or self._violation_m(left, right) > self.config.feasibility_tol_m:
             self._last_solver_status = solution.status
             return None
         return left, right, GripStatus.QP, solution.status
@@ -125,7 +137,8 @@ class GripStep:
         for constraint in self.constraints:
             constraint.update(prev_left, prev_right)
         grip_prev = self._grip
-        grip_new = next_grip_vector(grip_prev, prev_left - prev_right, p_left - p_right, self._max_rotation_rad())
+        grip_new = rotated_grip(grip_prev, _difference(prev_left, prev_right), _difference(p_left, p_right),
+                                self._max_rotation_rad())
         self._last_solver_status = ""
         for grip, kept in ((grip_new, False), (grip_prev, True)):
             solved = self._solve(p_left, p_right, grip)

@@ -69,6 +69,34 @@ def test_closed_form_equals_cvxpy_when_nothing_binds() -> None:
         assert np.allclose(a.left, b.left, atol=1e-6) and np.allclose(a.right, b.right, atol=1e-6)
 
 
+def test_fast_path_equals_the_array_formulas_bit_for_bit() -> None:
+    """The step works on plain floats; the closed form and every violation it checks are the
+    array formulas to the last bit, so plain floats change the speed and nothing else."""
+    cfg = GripConfig(step_max_m=0.01)
+    rng = np.random.default_rng(12)
+    step = GripStep(cfg)
+    box_lo = [np.array(cfg.left_lower_m), np.array(cfg.right_lower_m)]
+    box_hi = [np.array(cfg.left_upper_m), np.array(cfg.right_upper_m)]
+    fast = 0
+    for i in range(200):
+        prev = LEFT0 + rng.normal(0, 0.05, 3), RIGHT0 + rng.normal(0, 0.05, 3)
+        hands = [p + rng.normal(0, 0.02 if i % 2 else 0.003, 3) for p in prev]  # half bind, half do not
+        box, bound, height = step.constraints
+        bound.update(*(p.tolist() for p in prev))
+        as_floats = [h.tolist() for h in hands]
+        assert box.violation_m(*as_floats) == max(float(np.max(np.maximum(lo - x, x - hi)))
+                                                  for x, lo, hi in zip(hands, box_lo, box_hi))
+        assert bound.violation_m(*as_floats) == max(float(np.max(np.abs(x - p))) for x, p in zip(hands, prev)) - 0.01
+        assert height.violation_m(*as_floats) == cfg.z_min_m - min(hands[0][2], hands[1][2])
+        step.reset(*prev)
+        res = step.step(*hands)
+        if res.status == "closed_form":
+            mid, half = 0.5 * (hands[0] + hands[1]), 0.5 * res.grip
+            assert np.array_equal(res.left, mid + half) and np.array_equal(res.right, mid - half)
+            fast += 1
+    assert 50 < fast < 200
+
+
 def test_qp_beats_any_feasible_point_when_bound_binds() -> None:
     grip = GripStep(GripConfig(step_max_m=0.01))
     grip.reset(LEFT0, RIGHT0)
