@@ -175,8 +175,9 @@ class OnlineFeatures:
     :func:`input_features`; state is a fixed window of recent receiver positions.
 
     It runs once per control cycle on single 3-vectors, where numpy's per-call overhead is
-    the whole cost: the window is updated in place and the distances are taken in plain
-    floats (:func:`_distances_m`), the same arithmetic in the same order as the batch's.
+    the whole cost: the window is updated in place, the differentiator's taps carry the
+    rate (the batch multiplies by it after summing: equal to rounding), and the distances
+    are taken in plain floats (:func:`_distances_m`).
     """
 
     def __init__(self, layout: FeatureLayout, rate_hz: float, dist_ref_m: NDArray[np.float64]) -> None:
@@ -185,8 +186,9 @@ class OnlineFeatures:
         self.layout = layout
         self.rate_hz = rate_hz
         self.dist_ref_m = np.asarray(dist_ref_m, dtype=float)
-        self._coef = causal_derivative_coefficients(layout.window_samples(rate_hz))
-        self._window = np.zeros((len(self._coef), 6))
+        self._dist_ref = self.dist_ref_m.tolist()
+        self._coef_per_s = causal_derivative_coefficients(layout.window_samples(rate_hz)) * rate_hz
+        self._window = np.zeros((len(self._coef_per_s), 6))
         self._started = False
 
     def reset(self) -> None:
@@ -206,7 +208,7 @@ class OnlineFeatures:
         if not self._started:  # the first sample fills the window: the receiver has been still
             window[1:] = window[0]
             self._started = True
-        vel = self._coef @ window * self.rate_hz
+        vel = self._coef_per_s @ window
         parts: list[object] = []
         for block in self.layout.inputs:
             if block == "receiver_pos":
@@ -216,9 +218,13 @@ class OnlineFeatures:
             elif block == "giver_pos":
                 parts += (giver_left, giver_right)
             else:
-                parts.append(_distances_m(window[0].tolist(), np.concatenate([giver_left, giver_right]).tolist(),
-                                          np.asarray(obj, float).tolist(), self.dist_ref_m.tolist()))
+                parts.append(_distances_m(window[0].tolist(), _floats(giver_left) + _floats(giver_right), _floats(obj),
+                                          self._dist_ref))
         return np.concatenate(parts, dtype=float)
+
+
+def _floats(v: NDArray[np.float64]) -> list[float]:
+    return np.asarray(v, dtype=float).tolist()  # type: ignore[no-any-return]
 
 
 def _distances_m(receiver: list[float], giver: list[float], obj: list[float], ref_m: list[float]) -> list[float]:

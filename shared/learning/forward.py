@@ -84,81 +84,65 @@ def backward(params: HsmmParams, log_b: NDArray[np.float64], table: DurationTabl
     return log_bstar, log_bend
 
 
-def _logsumexp_rows(x: NDArray[np.float64]) -> NDArray[np.float64]:
-    """log sum exp over axis 0, overwriting ``x`` (the online step's scratch); scipy's generic
-    version costs ~20x more per online step. Falls back to scipy where a column holds no finite
-    value (its answer is -inf). The ufuncs are called directly (``np.maximum.reduce`` is what
-    ``x.max`` runs, minus its wrapper): same arithmetic in the same order, fewer microseconds."""
-    peak = np.maximum.reduce(x, axis=0)
-    if not math.isfinite(np.add.reduce(peak, axis=None)):
-        return logsumexp(x, axis=0)
-    np.subtract(x, peak, out=x)
-    np.exp(x, out=x)
-    total = np.add.reduce(x, axis=0)
-    np.log(total, out=total)
-    total += peak
-    return total
-
-
-def _logsumexp_small(values: list[float]) -> float:
-    """log sum exp of a few floats (one per state) in plain Python: cheaper than any array call.
-    NaN when every value is -inf, like the caller's impossible-observation case."""
-    peak = max(values)
-    return peak + math.log(sum(math.exp(v - peak) for v in values)) if math.isfinite(peak) else math.nan
-
-
 class OnlineForward:
     """One forward step per observation with O(K*D) work and memory, independent of t.
 
-    State: ``base[d]`` = log S_{t-d}(j) + sum_{s=t-d..t} log b_j(y_s) for the last D
-    segment starts (newest first), updated each step (shift by one, add the new emission)
-    instead of re-summing the window. Values are kept relative to the running
-    log-likelihood, so nothing drifts however long it runs. The duration pmf and survival
-    tables are stacked so one reduction yields both F_t and A_t.
+    State: ``weights[d, j]`` is proportional to S_{t-d}(j) prod_{s=t-d..t} b_j(y_s) for
+    the last D segment starts (newest first), with one factor shared by every entry, so
+    F_t and A_t (sums of the weights times the duration pmf and survival, stacked so one
+    reduction yields both) are known up to that factor, and h_t = A_t / sum A_t exactly.
+    Each step shifts the window by one and multiplies in the new emission.
 
-    Per-step cost is numpy's per-call overhead, not arithmetic (K x D is a few hundred
-    numbers), so the step makes as few calls as it can and allocates no large temporaries:
-    the shifted window is written into a second buffer (the two swap roles each step, no
-    overlapping copy) and the reductions run in preallocated scratch arrays.
+    Why probabilities and not log probabilities (as the batch :func:`forward`): the step
+    costs numpy's per-call overhead, not arithmetic (K x D is a few hundred numbers), and
+    a log-space step needs two column-wise log-sum-exps, about three times the calls.
+    Each step's emissions are divided by their largest value and the weights by the last
+    step's total, so the best hypotheses stay near 1 however long it runs; what underflows
+    is over 300 orders of magnitude below them. h_t equals the log-space recursion's to
+    rounding: 1e-11 on recorded handovers, 1e-10 with frames 30 std off in every feature
+    (tests pin 1e-9), and beyond that both are limited by the rounding of the huge
+    log-likelihoods themselves (~1e-14 x |log b|). The log-likelihood is accumulated from
+    the scale factors. An observation impossible under every state (all weights zero, or
+    NaN) restarts the filter from the prior.
     """
 
     def __init__(self, params: HsmmParams, rate_hz: float) -> None:
         self.params = params
         self.rate_hz = rate_hz
         self.table = params.duration_table(rate_hz)
-        self._log_t = _log_transition(params)
-        self._log_pi = _log_init(params)
-        self._log_end_and_survival = np.stack([self.table.log_pmf, self.table.log_survival], axis=1)  # (D, 2, K)
-        shape = (self.table.max_steps, params.n_states)
-        self._base, self._spare = np.zeros(shape), np.zeros(shape)
-        self._window_terms = np.empty_like(self._log_end_and_survival)
-        self._transition_terms = np.empty_like(self._log_t)
+        self._end_and_survival = np.exp(np.stack([self.table.log_pmf, self.table.log_survival], axis=1))  # (D, 2, K)
+        # (D, 1, K): the middle axis broadcasts against the stacked tables. Starts not seen yet
+        # are zero, which adds nothing to F and A, so every step uses the whole window.
+        shape = (self.table.max_steps, 1, params.n_states)
+        self._weights, self._spare = np.zeros(shape), np.zeros(shape)  # the shifted window goes into the spare
+        self._terms = np.empty_like(self._end_and_survival)
         self.reset()
 
     def reset(self) -> None:
-        self._seen = 0
-        self._next_start = self._log_pi.copy()
-        self._last_c = 0.0
+        self._weights.fill(0.0)
+        self._spare.fill(0.0)
+        self._next_start = self.params.init.copy()
+        self._log_last_total = 0.0
         self.log_likelihood = 0.0
 
     @property
     def state_bytes(self) -> int:
-        return int(self._base.nbytes + self._next_start.nbytes)
+        return int(self._weights.nbytes + self._next_start.nbytes)
 
     def step(self, log_b_t: NDArray[np.float64]) -> NDArray[np.float64]:
         """Consume one (K,) emission log-likelihood; return h_t (K,)."""
-        n = self._seen = min(self._seen + 1, self.table.max_steps)
-        older, base = self._base, self._spare
-        np.add(older[: n - 1], log_b_t - self._last_c, out=base[1:n])  # older starts: rescale by the last step's c
-        np.add(self._next_start, log_b_t, out=base[0])
-        self._base, self._spare = base, older
-        terms = np.add(base[:n, None, :], self._log_end_and_survival[:n], out=self._window_terms[:n])
-        log_end, log_occ = _logsumexp_rows(terms)
-        c = _logsumexp_small(log_occ.tolist())
-        if not math.isfinite(c):  # observation impossible under every state: restart from the prior
+        peak = max(log_b_t.tolist())
+        scale = np.exp(log_b_t - (peak + self._log_last_total))  # b_t / (max b_t x last total)
+        older, weights = self._weights, self._spare
+        np.multiply(older[:-1], scale, out=weights[1:])
+        np.multiply(self._next_start, scale, out=weights[0])
+        self._weights, self._spare = weights, older
+        end, occupancy = np.add.reduce(np.multiply(weights, self._end_and_survival, out=self._terms), axis=0)
+        total = sum(occupancy.tolist())
+        if not (math.isfinite(total) and total > 0.0):  # impossible under every state: restart from the prior
             self.reset()
             return self.params.init.copy()
-        self.log_likelihood += c
-        self._last_c = c
-        self._next_start = _logsumexp_rows(np.add((log_end - c)[:, None], self._log_t, out=self._transition_terms))
-        return np.exp(log_occ - c)
+        self._log_last_total = math.log(total)
+        self.log_likelihood += peak + self._log_last_total
+        self._next_start = end @ self.params.transition
+        return occupancy / total

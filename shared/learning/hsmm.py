@@ -65,6 +65,19 @@ class HsmmParams:
         object.__setattr__(self, "_log_norm", -np.log(np.diagonal(chol, axis1=-2, axis2=-1)).sum(axis=-1) - 0.5 * d * _LOG_2PI)
 
     @property
+    def whitening(self) -> NDArray[np.float64]:
+        """(K, D, D) inverse Cholesky factors L_k^-1: |L_k^-1 (x - mu_k)|^2 is the Mahalanobis
+        distance in :meth:`log_emission`."""
+        chol_inv: NDArray[np.float64] = self._chol_inv  # type: ignore[attr-defined]
+        return chol_inv
+
+    @property
+    def log_normaliser(self) -> NDArray[np.float64]:
+        """(K,) each state's Gaussian log-density at its mean."""
+        log_norm: NDArray[np.float64] = self._log_norm  # type: ignore[attr-defined]
+        return log_norm
+
+    @property
     def n_states(self) -> int:
         return int(self.means.shape[0])
 
@@ -93,10 +106,9 @@ class HsmmParams:
 
     def log_emission(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
         """Gaussian log-densities of (..., D) observations under each state: (..., K)."""
-        chol_inv: NDArray[np.float64] = self._chol_inv  # type: ignore[attr-defined]
         diff = np.asarray(x, dtype=float)[..., None, :] - self.means
-        sol = np.matmul(chol_inv, diff[..., None])  # (..., K, D, 1); matmul is ~2x einsum's speed per step
-        return -0.5 * np.square(sol).sum(axis=(-2, -1)) + self._log_norm  # type: ignore[attr-defined]
+        sol = np.matmul(self.whitening, diff[..., None])  # (..., K, D, 1); matmul is ~2x einsum's speed per step
+        return -0.5 * np.square(sol).sum(axis=(-2, -1)) + self.log_normaliser
 
     def sample(self, rng: np.random.Generator, n_steps: int, rate_hz: float) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
         """Draw (observations (n, D), states (n,)) by sampling state, duration, emissions."""

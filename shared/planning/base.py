@@ -118,6 +118,12 @@ def vector_norm(v: NDArray[np.float64]) -> float:
     return math.sqrt(v.dot(v))
 
 
+def _advanced(position: NDArray[np.float64], velocity: NDArray[np.float64], dt_s: float) -> NDArray[np.float64]:
+    """``position + velocity * dt_s``, in plain floats: the same operations per entry, and
+    on a 3-vector cheaper than the two numpy calls."""
+    return np.array([p + v * dt_s for p, v in zip(position.tolist(), velocity.tolist())])
+
+
 class _HoldLast:
     """Replaces non-finite vectors by the last finite one seen (None before any)."""
 
@@ -170,12 +176,11 @@ class IntegratingPlanner(Planner):
     def step(self, obs: PlannerInput) -> PlannerOutput:
         rl, rr = self._held["rl"](obs.receiver_left), self._held["rr"](obs.receiver_right)
         left, right = self._robot_hand("left", obs.robot_left), self._robot_hand("right", obs.robot_right)
-        zero = np.zeros(3)
         if left is None or right is None:
-            nan = np.full(3, np.nan)
+            nan, zero = np.full(3, np.nan), np.zeros(3)
             return PlannerOutput(obs.time_s, nan, nan, zero, zero, self._last_phase.copy())
         if rl is None or rr is None:
-            v_left, v_right, phase = zero, zero, self._last_phase.copy()
+            v_left, v_right, phase = np.zeros(3), np.zeros(3), self._last_phase.copy()
         else:
             obj = obs.object if obs.object is not None and _finite(obs.object) else 0.5 * (left + right)
             v_left, v_right, phase = self._velocities(rl, rr, left, right, obj, obs.robot_holds, obs.contact_x_m)
@@ -184,7 +189,7 @@ class IntegratingPlanner(Planner):
         v_left, v_right = self._accel_limited("left", v_left), self._accel_limited("right", v_right)
         v_left, v_right = self._braked_before_walls(left, right, v_left, v_right)
         dt_s = 1.0 / self.rate_hz
-        next_left, next_right = left + v_left * dt_s, right + v_right * dt_s
+        next_left, next_right = _advanced(left, v_left, dt_s), _advanced(right, v_right, dt_s)
         self._plan = {"left": next_left, "right": next_right}
         self._last_phase = phase
         return PlannerOutput(obs.time_s, next_left, next_right, v_left, v_right, phase)

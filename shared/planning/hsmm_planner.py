@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from shared.learning.features import OUTPUT_DIM, OnlineFeatures, facing_receiver_hands
+from shared.learning.features import OnlineFeatures, facing_receiver_hands
 from shared.learning.forward import OnlineForward
-from shared.learning.gmr import GmrRegressor
 from shared.learning.model import TrainedModel
+from shared.learning.readout import AffineReadout
 from shared.planning.base import IntegratingPlanner, vector_norm
 from shared.planning.limits import PlanLimits
 
@@ -57,13 +57,9 @@ class HsmmPlanner(IntegratingPlanner):
         self._transfer_offset_m = (model.transfer_offset_m - np.tile(self._marker_shift, 2)).tolist()
         """(6,) the coupling's offset from the facing receiver hands, in the plan's (TCP or marker)
         coordinates: fixed by the model, so computed once rather than every step."""
-        n_in = model.layout.input_dim
-        self._input_dims, self._output_dims = slice(0, n_in), slice(n_in, n_in + OUTPUT_DIM)
-        """The model's ``input_dims`` / ``output_dims`` as slices: the same entries, without
-        building and fancy-indexing an index array every step."""
         self._features = OnlineFeatures(model.layout, rate, model.dist_ref_m)
         self._forward = OnlineForward(model.hsmm.marginal(model.input_dims), rate)
-        self._gmr = GmrRegressor.from_joint(model.hsmm.means, model.hsmm.covs, model.input_dims, model.output_dims)
+        self._readout = AffineReadout.from_model(model)
         super().__init__(rate, model.phase_probabilities(model.hsmm.init), limits)
 
     def reset(self, limits: PlanLimits | None = None) -> None:
@@ -78,9 +74,9 @@ class HsmmPlanner(IntegratingPlanner):
 
     def _velocities(self, rl, rr, left, right, obj, robot_holds, contact_x_m):  # type: ignore[no-untyped-def]
         x = self._features.step(rl, rr, left - self._marker_shift, right - self._marker_shift, obj)
-        z = self.model.normaliser.apply(x, self._input_dims)
-        h = self._forward.step(self._forward.params.log_emission(z))
-        v = self.model.normaliser.invert(self._gmr.predict(z, h), self._output_dims)
+        log_b, per_state_v = self._readout(x)
+        h = self._forward.step(log_b)
+        v = h @ per_state_v  # GMR: the states' conditional velocities mixed by the forward belief
         phase = self.model.phase_probabilities(h)
         if self.transfer_coupling_s is not None and robot_holds:
             v = self._coupled(v, float(phase[TRANSFER]), rl, rr, left, right, contact_x_m)

@@ -54,3 +54,22 @@ def test_online_step_equals_batch_forward_to_1e9(stream: tuple[object, np.ndarra
     np.testing.assert_allclose(h, batch.state_probabilities, atol=1e-9)
     assert online.log_likelihood == pytest.approx(batch.log_likelihood, rel=1e-9)
     assert len(np.unique(h.argmax(axis=1))) == model.hsmm.n_states  # every state is visited: not vacuous  # type: ignore[attr-defined]
+
+
+def test_online_step_equals_batch_forward_through_tracking_glitches(stream: tuple[object, np.ndarray]) -> None:
+    """Frames metres off (a marker swap, a reflection) make every state hundreds of orders of
+    magnitude less likely than the best one; the online step scales them away and keeps the
+    batch recursion's answer, before, during and after the glitch."""
+    model, z = stream
+    marginal = model.hsmm.marginal(model.input_dims)  # type: ignore[attr-defined]
+    glitched = z.copy()
+    rng = np.random.default_rng(4)
+    frames = rng.choice(len(z), size=len(z) // 20, replace=False)
+    glitched[frames] += rng.normal(0.0, 30.0, (len(frames), z.shape[1]))  # ~30 std off in every feature
+    log_b = marginal.log_emission(glitched)
+    assert np.median(np.ptp(log_b[frames], axis=1)) > 750  # states disagree by more than a float64 ratio spans
+    online = OnlineForward(marginal, model.rate_hz)  # type: ignore[attr-defined]
+    h = np.array([online.step(lb) for lb in log_b])
+    batch = forward(marginal, log_b, marginal.duration_table(model.rate_hz))  # type: ignore[attr-defined]
+    np.testing.assert_allclose(h, batch.state_probabilities, atol=1e-9)
+    assert online.log_likelihood == pytest.approx(batch.log_likelihood, rel=1e-9)
