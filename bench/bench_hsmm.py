@@ -1,6 +1,8 @@
 """Benchmark: online HSMM planner step time and memory versus sequence length, next to a
 reference that recomputes the batch forward over the whole history each step, plus the
-training time on the shipped set. Writes bench/results/hsmm.json.
+training time on the shipped set. The planner is timed as built on the model (its rate,
+no limits) and as the hsmm service builds it from config/ (control rate, plan limits,
+TCP hands). Writes bench/results/hsmm.json.
 
 Run: python bench/bench_hsmm.py
 """
@@ -20,10 +22,12 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from shared.config import load_config  # noqa: E402
 from shared.data import load_dataset, resample  # noqa: E402
 from shared.learning import OnlineFeatures, forward, load_model  # noqa: E402
 from shared.learning.training import train  # noqa: E402
 from shared.planning import HsmmPlanner, PlannerInput  # noqa: E402
+from shared.stages.planning import hsmm_stage  # noqa: E402
 from common import write_results
 
 LENGTHS = (100, 1000, 10000)
@@ -45,10 +49,10 @@ def _percentiles_us(samples_ns: list[int]) -> dict[str, float]:
     return {"p50_us": float(np.percentile(arr, 50)), "p99_us": float(np.percentile(arr, 99))}
 
 
-def bench_online(model, stream: list[PlannerInput]) -> list[dict[str, float]]:  # type: ignore[no-untyped-def]
+def bench_online(make_planner, stream: list[PlannerInput]) -> list[dict[str, float]]:  # type: ignore[no-untyped-def]
     rows = []
     for n in LENGTHS:
-        planner = HsmmPlanner(model)
+        planner = make_planner()
         times = []
         for i, obs in enumerate(stream[:n]):
             t0 = time.perf_counter_ns()
@@ -92,7 +96,10 @@ def main() -> dict[str, object]:
     model = load_model(model_path)
     demos, _ = load_dataset(ROOT / "data" / "demos", pairs=("P09_P10", "P11_P12"))
     stream = _stream(demos, model.rate_hz, max(LENGTHS))
-    online = bench_online(model, stream)
+    online = bench_online(lambda: HsmmPlanner(model), stream)
+    tree = load_config()
+    service = hsmm_stage(tree).planner
+    service_online = bench_online(lambda: hsmm_stage(tree).planner, _stream(demos, service.rate_hz, max(LENGTHS)))
     reference = bench_reference(model, stream)
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
@@ -103,6 +110,9 @@ def main() -> dict[str, object]:
                   "duration_steps_D": model.hsmm.marginal(model.input_dims).duration_table(model.rate_hz).max_steps,
                   "input_dim": model.layout.input_dim},
         "online_step": online,
+        "online_step_service_config": {"rate_hz": service.rate_hz,
+                                       "duration_steps_D": model.hsmm.marginal(model.input_dims).duration_table(service.rate_hz).max_steps,
+                                       "rows": service_online},
         "reference_full_recompute_step": reference,
         "training": {"seconds_including_load": train_s, "demonstrations": report.n_demonstrations,
                      "fit_seconds_reported": report.training_time_s},

@@ -213,21 +213,20 @@ class IntegratingPlanner(Planner):
                              v_left: NDArray[np.float64], v_right: NDArray[np.float64],
                              ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Both hands scaled alike so neither heads for a workspace wall faster than it can
-        stop before it at ``max_accel_mps2``."""
+        stop before it at ``max_accel_mps2``. Per coordinate in plain floats: the same
+        operations as on 3-vectors, without two dozen numpy calls every step."""
         workspace, accel = self.limits.workspace_m, self.limits.max_accel_mps2
         if workspace is None or accel is None:
             return v_left, v_right
+        half_step = 0.5 * accel / self.rate_hz
         scale = 1.0
         for position, velocity, (lower, upper) in zip((left, right), (v_left, v_right), workspace):
-            room_m = np.where(velocity > 0, np.asarray(upper) - position, position - np.asarray(lower))
-            room_m = np.maximum(room_m, 0.0)
-            # stopping in room_m with steps of dt: v^2 / 2a + v dt / 2 <= room, and one step never crosses
-            half_step = 0.5 * accel / self.rate_hz
-            allowed_mps = np.minimum(np.sqrt(2.0 * accel * room_m + half_step**2) - half_step, room_m * self.rate_hz)
-            speed_mps = np.abs(velocity)
-            moving = speed_mps > allowed_mps
-            if np.any(moving):
-                scale = min(scale, float(np.min(allowed_mps[moving] / speed_mps[moving])))
+            for p, v, lo, hi in zip(position.tolist(), velocity.tolist(), lower, upper):
+                room_m = max(hi - p if v > 0 else p - lo, 0.0)
+                # stopping in room_m with steps of dt: v^2 / 2a + v dt / 2 <= room, and one step never crosses
+                allowed_mps = min(math.sqrt(2.0 * accel * room_m + half_step**2) - half_step, room_m * self.rate_hz)
+                if abs(v) > allowed_mps:
+                    scale = min(scale, allowed_mps / abs(v))
         if scale < 1.0:
             for side, velocity in (("left", v_left), ("right", v_right)):
                 self._last_velocity[side] = velocity * scale

@@ -1,8 +1,9 @@
 """The shipped model's online HSMM step equals the batch reference on recorded handovers.
 
-The online step is written for speed (incremental window, stacked tables, small-K scalar
-reductions); this pins it to the batch ``forward`` and to textbook formulas on the real
-model (3 states, D = 52 duration steps, 15-D input), over a stream far longer than D.
+The online step is written for speed (scaled probabilities instead of logs, stacked tables,
+a whole-window step); this pins it to the batch log-space ``forward`` and to textbook
+formulas on the real model (12 states, D = 16 duration steps at 30 Hz, 15-D input), over a
+stream far longer than D.
 """
 
 from __future__ import annotations
