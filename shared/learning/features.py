@@ -209,18 +209,18 @@ class OnlineFeatures:
             window[1:] = window[0]
             self._started = True
         vel = self._coef_per_s @ window
-        parts: list[object] = []
+        receiver, giver = window[0].tolist(), _floats(giver_left) + _floats(giver_right)
+        values: list[float] = []
         for block in self.layout.inputs:
             if block == "receiver_pos":
-                parts.append(window[0])
+                values += receiver
             elif block == "receiver_vel":
-                parts.append(vel)
+                values += vel.tolist()
             elif block == "giver_pos":
-                parts += (giver_left, giver_right)
+                values += giver
             else:
-                parts.append(_distances_m(window[0].tolist(), _floats(giver_left) + _floats(giver_right), _floats(obj),
-                                          self._dist_ref))
-        return np.concatenate(parts, dtype=float)
+                values += _distances_m(receiver, giver, _floats(obj), self._dist_ref)
+        return np.array(values)
 
 
 def _floats(v: NDArray[np.float64]) -> list[float]:
@@ -231,7 +231,12 @@ def _distances_m(receiver: list[float], giver: list[float], obj: list[float], re
     """:func:`distances` minus ``ref_m`` for one sample, in plain floats (hands left xyz then right
     xyz). Same operations in the same order as the array version (a row of three squares is
     summed left to right), so the same bits, at a fraction of numpy's per-call cost."""
-    g_mid = [0.5 * (a + b) for a, b in zip(giver[:3], giver[3:])]
-    r_mid = [0.5 * (a + b) for a, b in zip(receiver[:3], receiver[3:])]
-    gaps = ([a - b for a, b in zip(g_mid, r_mid)], [a - b for a, b in zip(obj, g_mid)], [a - b for a, b in zip(obj, r_mid)])
-    return [math.sqrt(x * x + y * y + z * z) - ref for (x, y, z), ref in zip(gaps, ref_m)]
+    (lx, ly, lz, rx, ry, rz), (glx, gly, glz, grx, gry, grz), (ox, oy, oz) = receiver, giver, obj
+    gx, gy, gz = 0.5 * (glx + grx), 0.5 * (gly + gry), 0.5 * (glz + grz)
+    mx, my, mz = 0.5 * (lx + rx), 0.5 * (ly + ry), 0.5 * (lz + rz)
+    return [_length(gx - mx, gy - my, gz - mz) - ref_m[0], _length(ox - gx, oy - gy, oz - gz) - ref_m[1],
+            _length(ox - mx, oy - my, oz - mz) - ref_m[2]]
+
+
+def _length(x: float, y: float, z: float) -> float:
+    return math.sqrt(x * x + y * y + z * z)  # not math.hypot: that rounds differently from the array version
