@@ -11,6 +11,7 @@ differentiator so the online step object reproduces the batch features exactly.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -171,7 +172,13 @@ def output_features(demo: Demonstration, smooth_s: float = 0.1) -> NDArray[np.fl
 
 class OnlineFeatures:
     """Step object computing one input vector per observation, equal to the batch
-    :func:`input_features`; state is a fixed window of recent receiver positions."""
+    :func:`input_features`; state is a fixed window of recent receiver positions.
+
+    It runs once per control cycle on single 3-vectors, where numpy's per-call overhead is
+    the whole cost: the window is updated in place, the differentiator's taps carry the
+    rate (the batch multiplies by it after summing: equal to rounding), and the distances
+    are taken in plain floats (:func:`_distances_m`).
+    """
 
     def __init__(self, layout: FeatureLayout, rate_hz: float, dist_ref_m: NDArray[np.float64]) -> None:
         if not rate_hz > 0:
@@ -179,8 +186,9 @@ class OnlineFeatures:
         self.layout = layout
         self.rate_hz = rate_hz
         self.dist_ref_m = np.asarray(dist_ref_m, dtype=float)
-        self._coef = causal_derivative_coefficients(layout.window_samples(rate_hz))
-        self._window = np.zeros((len(self._coef), 6))
+        self._dist_ref = self.dist_ref_m.tolist()
+        self._coef_per_s = causal_derivative_coefficients(layout.window_samples(rate_hz)) * rate_hz
+        self._window = np.zeros((len(self._coef_per_s), 6))
         self._started = False
 
     def reset(self) -> None:
@@ -193,12 +201,42 @@ class OnlineFeatures:
     def step(self, receiver_left: NDArray[np.float64], receiver_right: NDArray[np.float64],
              giver_left: NDArray[np.float64], giver_right: NDArray[np.float64], obj: NDArray[np.float64]) -> NDArray[np.float64]:
         """Input features for this sample (all arguments (3,) metres, robot world frame)."""
-        receiver = np.concatenate([receiver_left, receiver_right])
-        if not self._started:
-            self._window[:] = receiver
+        window = self._window
+        if self._started:
+            window[1:] = window[:-1]
+        window[0, :3], window[0, 3:] = receiver_left, receiver_right
+        if not self._started:  # the first sample fills the window: the receiver has been still
+            window[1:] = window[0]
             self._started = True
-        self._window[1:] = self._window[:-1]
-        self._window[0] = receiver
-        vel = self._coef @ self._window * self.rate_hz
-        return _blocks(self.layout, receiver, vel, np.concatenate([giver_left, giver_right]), np.asarray(obj, float),
-                       self.dist_ref_m)
+        vel = self._coef_per_s @ window
+        receiver, giver = window[0].tolist(), _floats(giver_left) + _floats(giver_right)
+        values: list[float] = []
+        for block in self.layout.inputs:
+            if block == "receiver_pos":
+                values += receiver
+            elif block == "receiver_vel":
+                values += vel.tolist()
+            elif block == "giver_pos":
+                values += giver
+            else:
+                values += _distances_m(receiver, giver, _floats(obj), self._dist_ref)
+        return np.array(values)
+
+
+def _floats(v: NDArray[np.float64]) -> list[float]:
+    return np.asarray(v, dtype=float).tolist()  # type: ignore[no-any-return]
+
+
+def _distances_m(receiver: list[float], giver: list[float], obj: list[float], ref_m: list[float]) -> list[float]:
+    """:func:`distances` minus ``ref_m`` for one sample, in plain floats (hands left xyz then right
+    xyz). Same operations in the same order as the array version (a row of three squares is
+    summed left to right), so the same bits, at a fraction of numpy's per-call cost."""
+    (lx, ly, lz, rx, ry, rz), (glx, gly, glz, grx, gry, grz), (ox, oy, oz) = receiver, giver, obj
+    gx, gy, gz = 0.5 * (glx + grx), 0.5 * (gly + gry), 0.5 * (glz + grz)
+    mx, my, mz = 0.5 * (lx + rx), 0.5 * (ly + ry), 0.5 * (lz + rz)
+    return [_length(gx - mx, gy - my, gz - mz) - ref_m[0], _length(ox - gx, oy - gy, oz - gz) - ref_m[1],
+            _length(ox - mx, oy - my, oz - mz) - ref_m[2]]
+
+
+def _length(x: float, y: float, z: float) -> float:
+    return math.sqrt(x * x + y * y + z * z)  # not math.hypot: that rounds differently from the array version

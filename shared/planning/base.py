@@ -30,6 +30,7 @@ being stopped at one.
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
@@ -105,6 +106,24 @@ class Planner(ABC):
         """Consume one observation, return the next hand targets."""
 
 
+def _finite(v: NDArray[np.float64]) -> bool:
+    """Whether every entry of a 3-vector is finite: ``np.isfinite(v).all()`` costs six times
+    more per call, and the planners ask this several times a step."""
+    return all(map(math.isfinite, v.tolist()))
+
+
+def vector_norm(v: NDArray[np.float64]) -> float:
+    """Euclidean norm of a vector, exactly as ``np.linalg.norm`` computes it (the square root
+    of ``v.dot(v)``) without its argument handling, which costs three times the arithmetic."""
+    return math.sqrt(v.dot(v))
+
+
+def _advanced(position: NDArray[np.float64], velocity: NDArray[np.float64], dt_s: float) -> NDArray[np.float64]:
+    """``position + velocity * dt_s``, in plain floats: the same operations per entry, and
+    on a 3-vector cheaper than the two numpy calls."""
+    return np.array([p + v * dt_s for p, v in zip(position.tolist(), velocity.tolist())])
+
+
 class _HoldLast:
     """Replaces non-finite vectors by the last finite one seen (None before any)."""
 
@@ -112,7 +131,7 @@ class _HoldLast:
         self.value: NDArray[np.float64] | None = None
 
     def __call__(self, v: NDArray[np.float64] | None) -> NDArray[np.float64] | None:
-        if v is not None and np.all(np.isfinite(v)):
+        if v is not None and _finite(v):
             self.value = v
         return self.value
 
@@ -145,33 +164,32 @@ class IntegratingPlanner(Planner):
         prediction when the measurement is missing). The velocity laws see this point too,
         exactly as in the offline rollout, where plan and robot coincide."""
         plan = self._plan[side]
-        if not np.all(np.isfinite(measured)):
+        if not _finite(measured):
             return plan
         if plan is None:
             return measured
         lead = plan - measured
-        dist = float(np.linalg.norm(lead))
+        dist = vector_norm(lead)
         max_lead_m = self.limits.max_lead_m
         return plan if dist <= max_lead_m else measured + lead * (max_lead_m / dist)
 
     def step(self, obs: PlannerInput) -> PlannerOutput:
         rl, rr = self._held["rl"](obs.receiver_left), self._held["rr"](obs.receiver_right)
         left, right = self._robot_hand("left", obs.robot_left), self._robot_hand("right", obs.robot_right)
-        zero = np.zeros(3)
         if left is None or right is None:
-            nan = np.full(3, np.nan)
+            nan, zero = np.full(3, np.nan), np.zeros(3)
             return PlannerOutput(obs.time_s, nan, nan, zero, zero, self._last_phase.copy())
         if rl is None or rr is None:
-            v_left, v_right, phase = zero, zero, self._last_phase.copy()
+            v_left, v_right, phase = np.zeros(3), np.zeros(3), self._last_phase.copy()
         else:
-            obj = obs.object if obs.object is not None and np.all(np.isfinite(obs.object)) else 0.5 * (left + right)
+            obj = obs.object if obs.object is not None and _finite(obs.object) else 0.5 * (left + right)
             v_left, v_right, phase = self._velocities(rl, rr, left, right, obj, obs.robot_holds, obs.contact_x_m)
             if obs.robot_holds and obs.contact_x_m is not None:
                 v_left, v_right = self._approach_limited(v_left, v_right, rl, rr, obj, obs.contact_x_m)
         v_left, v_right = self._accel_limited("left", v_left), self._accel_limited("right", v_right)
         v_left, v_right = self._braked_before_walls(left, right, v_left, v_right)
         dt_s = 1.0 / self.rate_hz
-        next_left, next_right = left + v_left * dt_s, right + v_right * dt_s
+        next_left, next_right = _advanced(left, v_left, dt_s), _advanced(right, v_right, dt_s)
         self._plan = {"left": next_left, "right": next_right}
         self._last_phase = phase
         return PlannerOutput(obs.time_s, next_left, next_right, v_left, v_right, phase)
@@ -195,21 +213,20 @@ class IntegratingPlanner(Planner):
                              v_left: NDArray[np.float64], v_right: NDArray[np.float64],
                              ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Both hands scaled alike so neither heads for a workspace wall faster than it can
-        stop before it at ``max_accel_mps2``."""
+        stop before it at ``max_accel_mps2``. Per coordinate in plain floats: the same
+        operations as on 3-vectors, without two dozen numpy calls every step."""
         workspace, accel = self.limits.workspace_m, self.limits.max_accel_mps2
         if workspace is None or accel is None:
             return v_left, v_right
+        half_step = 0.5 * accel / self.rate_hz
         scale = 1.0
         for position, velocity, (lower, upper) in zip((left, right), (v_left, v_right), workspace):
-            room_m = np.where(velocity > 0, np.asarray(upper) - position, position - np.asarray(lower))
-            room_m = np.maximum(room_m, 0.0)
-            # stopping in room_m with steps of dt: v^2 / 2a + v dt / 2 <= room, and one step never crosses
-            half_step = 0.5 * accel / self.rate_hz
-            allowed_mps = np.minimum(np.sqrt(2.0 * accel * room_m + half_step**2) - half_step, room_m * self.rate_hz)
-            speed_mps = np.abs(velocity)
-            moving = speed_mps > allowed_mps
-            if np.any(moving):
-                scale = min(scale, float(np.min(allowed_mps[moving] / speed_mps[moving])))
+            for p, v, lo, hi in zip(position.tolist(), velocity.tolist(), lower, upper):
+                room_m = max(hi - p if v > 0 else p - lo, 0.0)
+                # stopping in room_m with steps of dt: v^2 / 2a + v dt / 2 <= room, and one step never crosses
+                allowed_mps = min(math.sqrt(2.0 * accel * room_m + half_step**2) - half_step, room_m * self.rate_hz)
+                if abs(v) > allowed_mps:
+                    scale = min(scale, allowed_mps / abs(v))
         if scale < 1.0:
             for side, velocity in (("left", v_left), ("right", v_right)):
                 self._last_velocity[side] = velocity * scale
@@ -220,7 +237,7 @@ class IntegratingPlanner(Planner):
         if self.limits.max_accel_mps2 is not None:
             last = self._last_velocity[side]
             change = velocity - last
-            norm = float(np.linalg.norm(change))
+            norm = vector_norm(change)
             max_change = self.limits.max_accel_mps2 / self.rate_hz
             if norm > max_change:
                 velocity = last + change * (max_change / norm)
