@@ -16,6 +16,7 @@ from shared.kinematics import BimanualIK, IkConfig
 from common import write_results
 
 STEPS = 400
+ROUNDS = 5  # the sweep repeated: 2000 timed steps, so that a p99 is not a handful of samples
 DT_S = 0.01
 
 
@@ -37,7 +38,7 @@ def _run(config: IkConfig, *, holding: bool = False) -> dict[str, float]:
     if holding:
         ik.hold(q)
     samples, errors = [], []
-    for left, right in _targets(rigid=holding):
+    for left, right in _targets(rigid=holding) * ROUNDS:
         start = time.perf_counter()
         res = ik.step(left, right, left - right, q, DT_S)
         samples.append(time.perf_counter() - start)
@@ -54,7 +55,7 @@ def main() -> dict[str, object]:
     without = _run(IkConfig(self_collisions=False))
     holding = _run(IkConfig(self_collisions=True), holding=True)
     results = {
-        "steps": STEPS,
+        "steps": STEPS * ROUNDS,
         "dt_s": DT_S,
         "with_self_collisions": with_coll,
         "without_self_collisions": without,

@@ -137,16 +137,52 @@ def demo_replay() -> str:
 def hsmm_step() -> str:
     data = _load("hsmm")
     online, batch = data["online_step"], data["reference_full_recompute_step"]
+    service = data["online_step_service_config"]
     steps = " / ".join(str(row["steps"]) for row in online)
-    step_us = " / ".join(f"{row['p50_us']:.0f}" for row in online)
+
+    def timings(rows: list[dict]) -> str:
+        return " / ".join(f"{row['p50_us']:.0f}" for row in rows) + " µs p50, " + \
+            " / ".join(f"{row['p99_us']:.0f}" for row in rows) + " µs p99"
+
     batch_ms = " / ".join(f"{row['p50_us'] / 1e3:.0f}" for row in batch)
     load = _loads(data["machine"].get("load_average_at_write", []))
-    return (f"| HSMM online step | planner step (features, forward over {data['model']['states']} states, GMR) p50 "
-            f"{step_us} µs at {steps} steps, state {online[0]['state_bytes']} bytes throughout; recomputing the "
-            f"forward pass instead: {batch_ms} ms; load average {load} | `bench/bench_hsmm.py` |")
+    return (f"| HSMM online step | planner step (features, forward over {data['model']['states']} states, GMR) "
+            f"{timings(online)} at {steps} steps, state {online[0]['state_bytes']} bytes throughout; as the hsmm "
+            f"service runs it ({service['rate_hz']:g} Hz, D = {service['duration_steps_D']}, plan limits) "
+            f"{timings(service['rows'])}; recomputing the forward pass instead: {batch_ms} ms; target 50 µs p99; "
+            f"load average {load} | `bench/bench_hsmm.py` |")
 
 
-ROWS: list[Callable[[], str]] = [hsmm_step, demo_hsmm, demo_baseline, demo_replay, pipeline, pipeline_fast, cells, startup]
+def grip_step() -> str:
+    data = _load("grip")
+
+    def pair(row: dict) -> str:
+        return f"{row['p50']:.0f} / {row['p99']:.0f} µs"
+
+    free, binding = data["not_binding"], data["binding"]
+    load = _loads(data["machine"].get("load_average_at_write", []))
+    return (f"| grip QP per solve (p50 / p99) | closed form {pair(free['closed_form_formula'])}; `GripStep` fast path "
+            f"{pair(free['grip_step_fast_path'])} (target 20 µs); an inequality binding: `GripStep` "
+            f"{pair(binding['grip_step_fast_path'])}, the problem solved from its canonical data "
+            f"{pair(binding['canonical_clarabel'])} (target 0.5 ms), CVXPY+Clarabel {pair(binding['cvxpy_clarabel'])}; "
+            f"load average {load} | `bench/bench_grip.py` |")
+
+
+def ik_step() -> str:
+    data = _load("ik")
+
+    def case(row: dict) -> str:
+        return f"{row['p50_ms']:.2f} / {row['p99_ms']:.2f} ms"
+
+    collide, load = data["with_self_collisions"], _loads(data["machine"].get("load_average_at_write", []))
+    return (f"| IK per step (p50 / p99) | with self-collision avoidance ({collide['collision_pairs']} capsule pairs) "
+            f"{case(collide)}, holding {case(data['with_self_collisions_holding'])}, without "
+            f"{case(data['without_self_collisions'])} ({data['steps']} steps of a handover-like sweep; tracking "
+            f"error p99 {collide['tracking_error_p99_mm']:.2f} mm); target 0.5 ms p99; load average {load} "
+            f"| `bench/bench_ik.py` |")
+
+
+ROWS: list[Callable[[], str]] = [hsmm_step, grip_step, ik_step, demo_hsmm, demo_baseline, demo_replay, pipeline, pipeline_fast, cells, startup]
 
 
 def _first_cell(row: str) -> str:
