@@ -74,6 +74,7 @@ class BimanualIK:
         self._rest = np.array(config.rest_posture_rad)
         self._fallback_q = self.limits.clip(self._rest)
         self._q_prev: np.ndarray | None = None
+        self._prev_clearance_m = math.inf  # of ``_q_prev``, from the clearance check
         self._approach = (np.array([0.0, -1.0, 0.0]), np.array([0.0, 1.0, 0.0]))
         self._hold_tasks: list[placo.Task] = []
         self.solver = self._build_solver()
@@ -101,12 +102,31 @@ class BimanualIK:
         posture.set_joints(dict(zip(self.model.joint_names, map(float, self._rest))))
         posture.configure("posture", "soft", max(cfg.posture_weight, 1e-12))
         solver.add_regularization_task(cfg.regularization_weight)
-        if cfg.self_collisions:
-            avoid = solver.add_avoid_self_collisions_constraint()
-            avoid.self_collisions_margin = cfg.self_collision_margin_m
-            avoid.self_collisions_trigger = cfg.self_collision_trigger_m
-            avoid.configure("arm_vs_arm", "hard", 1.0)
+        self._avoidance = self._add_avoidance(solver) if cfg.self_collisions else None
         return solver
+
+    def _add_avoidance(self, solver: placo.KinematicsSolver) -> placo.AvoidSelfCollisionsKinematicsConstraint:
+        avoidance = solver.add_avoid_self_collisions_constraint()
+        avoidance.self_collisions_margin = self.config.self_collision_margin_m
+        avoidance.self_collisions_trigger = self.config.self_collision_trigger_m
+        avoidance.configure("arm_vs_arm", "hard", 1.0)
+        return avoidance
+
+    def _avoid_only_when_near(self, clearance_m: float | None) -> None:
+        """Keep the self-collision constraint in the QP only while some pair is within the
+        trigger at the solver's state (where it linearises).
+
+        PlaCo's constraint computes every pair's distance on each solve (half the step's
+        time) and adds rows only for pairs nearer than the trigger; with none, the QP is
+        the same without it. The clearance check's pinocchio query answers that question
+        in microseconds, so the result is unchanged and far arms cost nothing.
+        """
+        near = self.model.min_arm_distance_m() < self.config.self_collision_trigger_m
+        if near and self._avoidance is None:
+            self._avoidance = self._add_avoidance(self.solver)
+        elif not near and self._avoidance is not None:
+            self.solver.remove_constraint(self._avoidance)  # the solver owns it: gone now
+            self._avoidance = None
 
     @property
     def holding(self) -> bool:
@@ -219,7 +239,10 @@ class BimanualIK:
         q_hold = np.clip(q_from, lo_hard, hi_hard)
         track = self.config.max_tracking_error_rad
         lo, hi = intersect_bounds(lo_hard, hi_hard, q_meas - track, q_meas + track)
-        current = self.tcp_positions(self._start_point(q_meas))  # also puts the solver's state there
+        start = self._start_point(q_meas)
+        current = self.tcp_positions(start)  # also puts the solver's state there
+        if self.config.self_collisions:
+            self._avoid_only_when_near(self._prev_clearance_m if start is self._q_prev else None)
         targets, clipped = [], False
         for target, now, base in zip((left_target, right_target), current, self._bases):
             sane, was_clipped = self._sanitise_target(target, now, base)
@@ -256,7 +279,7 @@ class BimanualIK:
             q_safe, distance = back_off_to_clearance(q_hold, q_out, self.min_arm_distance_m, margin)
             limited |= bool(np.any(q_safe != q_out))
             q_out = q_safe
-        self._q_prev = q_out.copy()
+        self._q_prev, self._prev_clearance_m = q_out.copy(), distance
         hands = self.tcp_positions(q_out)
         errors = [
             float(np.linalg.norm(hand - target)) if target is not None else math.inf

@@ -211,3 +211,30 @@ def test_without_the_level_task_the_pair_rolls_on_the_same_path() -> None:
     ik = BimanualIK(IkConfig(hold_level_weight=0.0, self_collisions=False))
     qs, _, _ = _diagonal_hold(ik)
     assert _finger_axis_tilt_deg(ik, qs, np.array(ik.config.rest_posture_rad)) > 2.0
+
+
+class _AlwaysAvoiding(BimanualIK):
+    """The IK as it was: PlaCo's self-collision constraint in every solve."""
+
+    def _avoid_only_when_near(self, clearance_m: float | None) -> None:
+        pass
+
+
+def test_the_collision_constraint_is_left_out_only_where_it_adds_nothing() -> None:
+    """Hands closing from 36 cm to crossing and back: the arms pass within the trigger and
+    far from it. Leaving the constraint out while no pair is within the trigger gives the
+    same commands, bit for bit, as keeping it in every solve."""
+    lean, full = BimanualIK(IkConfig()), _AlwaysAvoiding(IkConfig())
+    q_lean = q_full = np.array(lean.config.rest_posture_rad)
+    left0, right0 = lean.tcp_positions(q_lean)
+    near = far = 0
+    for k in range(240):
+        close = 0.5 - 0.5 * np.cos(2 * np.pi * k / 240)  # 0 -> 1 -> 0
+        shift = np.array([0.1 * close, -0.22 * close, 0.0])
+        left, right = left0 + shift, right0 - shift
+        q_lean = lean.step(left, right, left - right, q_lean, DT_S).q
+        q_full = full.step(left, right, left - right, q_full, DT_S).q
+        np.testing.assert_array_equal(q_lean, q_full)
+        avoiding = lean._avoidance is not None  # noqa: SLF001 (which branch the step took)
+        near, far = near + avoiding, far + (not avoiding)
+    assert near > 10 and far > 10
