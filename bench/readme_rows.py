@@ -27,6 +27,11 @@ def _loads(*values: list[float]) -> str:
     return f"{min(flat):g}-{max(flat):g}" if flat else "?"
 
 
+def _load_at_write(data: dict) -> str:
+    """The load average a micro-benchmark recorded as it wrote its results."""
+    return _loads(data["machine"].get("load_average_at_write", []))
+
+
 def _ms(pair: dict) -> str:
     return f"{pair['p50']:.1f} / {pair['p99']:.1f} ms"
 
@@ -145,12 +150,11 @@ def hsmm_step() -> str:
             " / ".join(f"{row['p99_us']:.0f}" for row in rows) + " µs p99"
 
     batch_ms = " / ".join(f"{row['p50_us'] / 1e3:.0f}" for row in batch)
-    load = _loads(data["machine"].get("load_average_at_write", []))
     return (f"| HSMM online step | planner step (features, forward over {data['model']['states']} states, GMR) "
             f"{timings(online)} at {steps} steps, state {online[0]['state_bytes']} bytes throughout; as the hsmm "
             f"service runs it ({service['rate_hz']:g} Hz, D = {service['duration_steps_D']}, plan limits) "
             f"{timings(service['rows'])}; recomputing the forward pass instead: {batch_ms} ms; target 50 µs p99; "
-            f"load average {load} | `bench/bench_hsmm.py` |")
+            f"load average {_load_at_write(data)} | `bench/bench_hsmm.py` |")
 
 
 def grip_step() -> str:
@@ -160,12 +164,11 @@ def grip_step() -> str:
         return f"{row['p50']:.0f} / {row['p99']:.0f} µs"
 
     free, binding = data["not_binding"], data["binding"]
-    load = _loads(data["machine"].get("load_average_at_write", []))
     return (f"| grip QP per solve (p50 / p99) | closed form {pair(free['closed_form_formula'])}; `GripStep` fast path "
             f"{pair(free['grip_step_fast_path'])} (target 20 µs); an inequality binding: `GripStep` "
             f"{pair(binding['grip_step_fast_path'])}, the problem solved from its canonical data "
             f"{pair(binding['canonical_clarabel'])} (target 0.5 ms), CVXPY+Clarabel {pair(binding['cvxpy_clarabel'])}; "
-            f"load average {load} | `bench/bench_grip.py` |")
+            f"load average {_load_at_write(data)} | `bench/bench_grip.py` |")
 
 
 def ik_step() -> str:
@@ -174,11 +177,11 @@ def ik_step() -> str:
     def case(row: dict) -> str:
         return f"{row['p50_ms']:.2f} / {row['p99_ms']:.2f} ms"
 
-    collide, load = data["with_self_collisions"], _loads(data["machine"].get("load_average_at_write", []))
+    collide = data["with_self_collisions"]
     return (f"| IK per step (p50 / p99) | with self-collision avoidance ({collide['collision_pairs']} capsule pairs) "
             f"{case(collide)}, holding {case(data['with_self_collisions_holding'])}, without "
             f"{case(data['without_self_collisions'])} ({data['steps']} steps of a handover-like sweep; tracking "
-            f"error p99 {collide['tracking_error_p99_mm']:.2f} mm); target 0.5 ms p99; load average {load} "
+            f"error p99 {collide['tracking_error_p99_mm']:.2f} mm); target 0.5 ms p99; load average {_load_at_write(data)} "
             f"| `bench/bench_ik.py` |")
 
 
