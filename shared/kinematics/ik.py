@@ -119,9 +119,13 @@ class BimanualIK:
         PlaCo's constraint computes every pair's distance on each solve (half the step's
         time) and adds rows only for pairs nearer than the trigger; with none, the QP is
         the same without it. The clearance check's pinocchio query answers that question
-        in microseconds, so the result is unchanged and far arms cost nothing.
+        in microseconds (``clearance_m``: its answer for the previous command, when the
+        solver starts there; None: ask it now), so the result is unchanged and far arms
+        cost nothing.
         """
-        near = self.model.min_arm_distance_m() < self.config.self_collision_trigger_m
+        if clearance_m is None:
+            clearance_m = self.model.min_arm_distance_m()
+        near = clearance_m < self.config.self_collision_trigger_m
         if near and self._avoidance is None:
             self._avoidance = self._add_avoidance(self.solver)
         elif not near and self._avoidance is not None:
