@@ -65,7 +65,7 @@ def serve(hosts: tuple[str, ...], stop: threading.Event, *, ready=lambda: None) 
                               f"({now - started:.1f} s after start)", file=sys.stderr, flush=True)
                     window_start, window_ticks = now, 0
                 deadline += TICK_S
-                wait_s = deadline - time.monotonic()
+                wait_s = deadline - now
                 if wait_s > 0:
                     time.sleep(wait_s)
                 elif wait_s < -_REANCHOR_S:
