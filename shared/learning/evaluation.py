@@ -44,7 +44,8 @@ def rollout(planner: Planner, demo: Demonstration) -> Rollout:
     for t in range(len(demo)):
         positions.append(np.concatenate([left, right]))
         out = planner.step(PlannerInput(float(demo.time_s[t]), demo.receiver_left[t], demo.receiver_right[t],
-                                        left, right, demo.object[t], robot_holds=bool(demo.phase[t] != RETREAT)))
+                                        left, right, demo.object[t], robot_holds=bool(demo.phase[t] != RETREAT),
+                                        receiver_height_m=demo.receiver_height_m, giver_height_m=demo.giver_height_m))
         left, right = out.left, out.right
         phases.append(out.phase)
     return Rollout(np.array(positions), np.array(phases))

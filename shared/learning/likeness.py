@@ -10,7 +10,8 @@ apply to both sides, so a ratio of robot to human compares like with like:
 - :func:`reach_duration_s`: how long from the handover start until both hold the object;
 - :func:`giver_share`: how much of the closing distance the giver covers;
 - :func:`transfer_height_m`: where (how high) the object changes hands, set against the
-  human law :meth:`HumanReference.transfer_height_for` of the receiver's initial hand height.
+  human law :meth:`HumanReference.transfer_height_for`: a share of the two people's statures
+  (:func:`transfer_height_ratio`).
 
 :class:`HumanReference` condenses the human givers of a training set into those numbers
 (it goes into the model card); :func:`human_likeness` compares robot handovers with it and
@@ -34,8 +35,6 @@ SPEED_RATE_HZ = 100.0
 """Uniform grid every track is resampled onto before speeds are estimated."""
 SPEED_SMOOTHING_S = 0.1
 """Span of the centred moving average applied to positions before differentiating."""
-MIN_HEIGHT_SPAN_M = 0.05
-"""Receivers' initial hand heights must span this much for a height law to be fitted."""
 
 _HAND_FIELDS = ("giver_left", "giver_right", "receiver_left", "receiver_right")
 
@@ -59,6 +58,8 @@ class HandoverTrack:
     release_index: int | None
     receiver_height_m: float | None = None
     """The receiver's stature [m] when known: what the human transfer-height law is a function of."""
+    giver_height_m: float | None = None
+    """The giver's stature [m] when known (a person's; a robot's track leaves it to the reference)."""
 
     def __post_init__(self) -> None:
         time_s = np.array(self.time_s, dtype=float)
@@ -86,7 +87,8 @@ class HandoverTrack:
         transfer = np.flatnonzero(demo.phase == 1)
         first, last = (int(transfer[0]), int(transfer[-1])) if transfer.size else (None, None)
         return cls(demo.time_s, demo.giver_left, demo.giver_right, demo.receiver_left, demo.receiver_right,
-                   transfer_index=first, release_index=last, receiver_height_m=demo.receiver_height_m)
+                   transfer_index=first, release_index=last, receiver_height_m=demo.receiver_height_m,
+                   giver_height_m=demo.giver_height_m)
 
     @classmethod
     def from_samples(
@@ -192,69 +194,83 @@ def transfer_height_m(track: HandoverTrack) -> float:
     return float(track.giver_centre[track.transfer_index, 2])
 
 
+def transfer_height_ratio(tracks: list[HandoverTrack]) -> float | None:
+    """Median over ``tracks`` of transfer height / (giver + receiver stature); None when a
+    track misses a stature or a transfer.
+
+    Why a share of the two statures: on ``data/demos`` (28 handovers, 3 pairs, givers
+    1.59-1.95 m, receivers 1.55-1.67 m) it leaves 2.4 cm rms, a least-squares line in both
+    statures' sum 2.35 cm, one in the receiver's alone 3.7 cm (docs/learning.md). The share
+    has one parameter, so one training pair can teach it, and a taller giver or receiver
+    both raise the meeting point, as they do in the data.
+    """
+    ratios = []
+    for track in tracks:
+        if track.giver_height_m is None or track.receiver_height_m is None or track.transfer_index is None:
+            return None
+        ratios.append(transfer_height_m(track) / (track.giver_height_m + track.receiver_height_m))
+    return _median(ratios) if ratios else None
+
+
 @dataclass(frozen=True)
 class HumanReference:
     """The human givers of a set of demonstrations, by the definitions above.
 
     ``peak_speed_mps``, ``reach_duration_s``, ``giver_share``: medians over the
-    demonstrations. Transfer height is a law of the receiver's stature h (the dataset's
-    anthropometrics): ``transfer_height_intercept_m + transfer_height_slope * h``, fitted by
-    least squares (``transfer_height_law`` 'least_squares') when the receivers' statures span
-    at least ``MIN_HEIGHT_SPAN_M``; otherwise (one receiver, or a stature missing) the slope
-    is 0 and the intercept the median transfer height ('median'), since a slope from one
-    receiver would be noise. Stature, not a hand height: in the loop a handover can start
-    while the receiver still carries the previous object, but the person is as tall.
+    demonstrations. Transfer height is a share of the two statures
+    (:func:`transfer_height_ratio`): ``transfer_height_ratio * (giver_height_m + h)`` for a
+    receiver of stature h, where ``giver_height_m`` is the giver a robot stands in for (the
+    model's training givers). Without statures in the dataset the ratio is None and every
+    receiver gets ``transfer_height_median_m``. Stature, not a hand height: in the loop a
+    handover can start while the receiver still carries the previous object, but the person
+    is as tall.
     """
 
     peak_speed_mps: float
     reach_duration_s: float
     giver_share: float
-    transfer_height_intercept_m: float
-    transfer_height_slope: float
-    transfer_height_law: str
-    receiver_height_span_m: float
+    transfer_height_ratio: float | None
+    transfer_height_median_m: float
+    giver_height_m: float | None
     n_demonstrations: int
     pairs: tuple[str, ...]
 
     def __post_init__(self) -> None:
-        if self.transfer_height_law not in ("least_squares", "median"):
-            raise ValueError(f"transfer_height_law must be 'least_squares' or 'median', got {self.transfer_height_law!r}")
         if self.n_demonstrations < 1:
             raise ValueError("a human reference needs at least one demonstration")
+        if self.transfer_height_ratio is not None and not 0.0 < self.transfer_height_ratio < 1.0:
+            raise ValueError(f"transfer_height_ratio must be in (0, 1) or None, got {self.transfer_height_ratio!r}")
         object.__setattr__(self, "pairs", tuple(str(p) for p in self.pairs))
 
     @classmethod
-    def from_demonstrations(cls, demos: list[Demonstration]) -> HumanReference:
-        """The reference of ``demos``; each must have transfer-labelled frames."""
+    def from_demonstrations(cls, demos: list[Demonstration], giver_height_m: float | None = None) -> HumanReference:
+        """The reference of ``demos``; each must have transfer-labelled frames.
+        ``giver_height_m``: the giver a robot stands in for (default: the demos' median giver)."""
         if not demos:
             raise ValueError("a human reference needs at least one demonstration")
         unlabelled = [d.name for d in demos if not np.any(d.phase == 1)]
         if unlabelled:
             raise ValueError(f"demonstrations without a transfer phase: {unlabelled}")
         tracks = [HandoverTrack.from_demonstration(d) for d in demos]
-        statures = np.array([math.nan if t.receiver_height_m is None else t.receiver_height_m for t in tracks])
-        heights = np.array([transfer_height_m(t) for t in tracks])
-        span_m = float(np.ptp(statures)) if np.all(np.isfinite(statures)) else 0.0
-        if span_m >= MIN_HEIGHT_SPAN_M:
-            slope, intercept = np.polyfit(statures, heights, 1)
-            law = "least_squares"
-        else:
-            slope, intercept, law = 0.0, float(np.median(heights)), "median"
+        ratio = transfer_height_ratio(tracks)
+        if giver_height_m is None and ratio is not None:
+            giver_height_m = _median([float(t.giver_height_m) for t in tracks])  # type: ignore[arg-type]
         return cls(
             peak_speed_mps=_median([peak_speed_mps(t) for t in tracks]),
             reach_duration_s=_median([reach_duration_s(t) for t in tracks]),
             giver_share=_median([giver_share(t) for t in tracks]),
-            transfer_height_intercept_m=float(intercept), transfer_height_slope=float(slope),
-            transfer_height_law=law, receiver_height_span_m=span_m,
-            n_demonstrations=len(demos), pairs=tuple(sorted({d.pair for d in demos})),
+            transfer_height_ratio=ratio, transfer_height_median_m=_median([transfer_height_m(t) for t in tracks]),
+            giver_height_m=giver_height_m, n_demonstrations=len(demos), pairs=tuple(sorted({d.pair for d in demos})),
         )
 
     def transfer_height_for(self, receiver_height_m: float | None) -> float:
-        """The human givers' transfer height [m] for a receiver this tall [m]; without a
-        stature only a 'median' law can say (NaN otherwise)."""
-        if receiver_height_m is None:
-            return self.transfer_height_intercept_m if self.transfer_height_law == "median" else math.nan
-        return self.transfer_height_intercept_m + self.transfer_height_slope * float(receiver_height_m)
+        """The human givers' transfer height [m] for a receiver this tall [m]: NaN when the law
+        needs a stature nobody gave."""
+        if self.transfer_height_ratio is None:
+            return self.transfer_height_median_m
+        if receiver_height_m is None or self.giver_height_m is None:
+            return math.nan
+        return self.transfer_height_ratio * (self.giver_height_m + float(receiver_height_m))
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready fields (for the model card)."""

@@ -16,9 +16,10 @@ from shared.learning.features import OUTPUT_DIM, FeatureLayout, Normaliser
 from shared.learning.hsmm import HsmmParams
 
 MODEL_FORMAT = "handover-hsmm"
-MODEL_VERSION = 3
+MODEL_VERSION = 4
 """2: adds ``transfer_offset_m`` (the transfer coupling); 3: adds ``phase_of_state`` (sub-states
-per phase) and ``holding_offset_m``. An older model must be retrained."""
+per phase) and ``holding_offset_m``; 4: adds ``meeting_height`` (the transfer height's share of
+the two statures). An older model must be retrained."""
 PHASE_NAMES = ("reach", "transfer", "retreat")
 """The labelled phases, in label order; the planners report one probability per phase."""
 _ARRAYS = ("init", "transition", "means", "covs", "duration_mean_s", "duration_std_s")
@@ -56,6 +57,11 @@ class TrainedModel:
     transfer (:func:`~shared.learning.features.holding_offset`). The features were learnt on
     hand markers, which sit behind the object; a robot's TCPs hold it at its centre, so the
     planner sees a robot's hands this much further back (``HsmmPlanner(tcp_hands=True)``)."""
+    meeting_height: tuple[float, float] | None = None
+    """(ratio, giver stature [m]): the training givers' transfer height is ``ratio`` x (giver +
+    receiver stature) (:func:`~shared.learning.likeness.transfer_height_ratio`), and the robot
+    stands in for a giver of that stature. None when the training data has no statures. GMR
+    cannot learn it from one training pair (one receiver), the ratio it can."""
     card: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -69,6 +75,12 @@ class TrainedModel:
             raise ModelError("transfer_offset_m must have 6 finite values (left xyz, right xyz)")
         if np.shape(self.holding_offset_m) != (3,) or not np.all(np.isfinite(self.holding_offset_m)):
             raise ModelError("holding_offset_m must have 3 finite values (x, y, z)")
+        if self.meeting_height is not None:
+            ratio, giver_m = self.meeting_height
+            if not (0.0 < ratio < 1.0 and 0.5 < giver_m < 2.5):
+                raise ModelError(f"meeting_height must be (ratio in (0, 1), giver stature in (0.5, 2.5) m), "
+                                 f"got {self.meeting_height!r}")
+            object.__setattr__(self, "meeting_height", (float(ratio), float(giver_m)))
         owners = np.asarray(self.phase_of_state)
         if (owners.shape != (self.hsmm.n_states,) or not np.issubdtype(owners.dtype, np.integer)
                 or set(owners.tolist()) != set(range(len(PHASE_NAMES)))):
@@ -80,6 +92,15 @@ class TrainedModel:
         """(..., 3) phase probabilities from (..., K) state probabilities."""
         phase_sum: NDArray[np.float64] = self._phase_sum  # type: ignore[attr-defined]
         return np.asarray(state_probabilities) @ phase_sum.T
+
+    def meeting_height_m(self, receiver_height_m: float | None, giver_height_m: float | None = None) -> float | None:
+        """Hand-centre height [m] at which a giver (default: of the training givers' stature)
+        hands to a receiver this tall [m]: None without a learnt ratio or a receiver stature."""
+        if self.meeting_height is None or receiver_height_m is None:
+            return None
+        ratio, training_giver_m = self.meeting_height
+        giver_m = training_giver_m if giver_height_m is None else float(giver_height_m)
+        return ratio * (giver_m + float(receiver_height_m))
 
     @property
     def input_dims(self) -> NDArray[np.int64]:
@@ -100,7 +121,8 @@ def save_model(model: TrainedModel, path: str | Path) -> Path:
     with path.open("wb") as fh:
         np.savez(fh, **arrays, norm_mean=model.normaliser.mean, norm_std=model.normaliser.std,
                  dist_ref_m=model.dist_ref_m, transfer_offset_m=model.transfer_offset_m,
-                 phase_of_state=model.phase_of_state, holding_offset_m=model.holding_offset_m, meta_json=np.array(json.dumps(meta)))
+                 phase_of_state=model.phase_of_state, holding_offset_m=model.holding_offset_m,
+                 meeting_height=np.array(model.meeting_height or (np.nan, np.nan)), meta_json=np.array(json.dumps(meta)))
     return path
 
 
@@ -125,15 +147,18 @@ def load_model(path: str | Path) -> TrainedModel:
     if meta.get("format") != MODEL_FORMAT or meta.get("version") != MODEL_VERSION:
         raise ModelError(f"{path}: format {meta.get('format')!r} v{meta.get('version')!r} is not "
                          f"{MODEL_FORMAT!r} v{MODEL_VERSION}; retrain it with `handover train`")
-    missing = [k for k in ("transfer_offset_m", "phase_of_state", "holding_offset_m") if k not in data]
+    missing = [k for k in ("transfer_offset_m", "phase_of_state", "holding_offset_m", "meeting_height") if k not in data]
     if missing:
         raise ModelError(f"{path}: missing arrays {missing}")
     try:
         layout_meta = meta["layout"]
         layout = FeatureLayout(tuple(layout_meta["inputs"]), float(layout_meta["velocity_window_s"]))
         hsmm = HsmmParams(*(data[k] for k in _ARRAYS))
+        meeting = data["meeting_height"]
         return TrainedModel(hsmm, layout, Normaliser(data["norm_mean"], data["norm_std"]), data["dist_ref_m"],
                             float(meta["rate_hz"]), data["transfer_offset_m"], data["phase_of_state"],
-                            data["holding_offset_m"], meta.get("card", {}))
+                            data["holding_offset_m"],
+                            None if np.isnan(meeting).any() else (float(meeting[0]), float(meeting[1])),
+                            meta.get("card", {}))
     except (KeyError, TypeError, ValueError) as exc:
         raise ModelError(f"{path}: incompatible model ({exc})") from exc

@@ -25,7 +25,7 @@ from shared.learning.features import (
     transfer_offset,
 )
 from shared.learning.fitting import FitOptions, fit_em, fit_supervised, split_phases, sub_state_phases
-from shared.learning.likeness import HumanReference
+from shared.learning.likeness import HandoverTrack, HumanReference, transfer_height_ratio
 from shared.learning.forward import forward
 from shared.learning.model import PHASE_NAMES, TrainedModel, save_model, state_names
 
@@ -95,7 +95,7 @@ def fit_model(demos: list[Demonstration], config: TrainConfig) -> tuple[TrainedM
     offset_m = np.mean([transfer_offset(d) for d in at_rate], axis=0)
     model = TrainedModel(hsmm, config.layout, normaliser, dist_ref_m, config.rate_hz, offset_m,
                          sub_state_phases(len(PHASE_NAMES), per_phase),
-                         np.mean([holding_offset(d) for d in at_rate], axis=0))
+                         np.mean([holding_offset(d) for d in at_rate], axis=0), meeting_height(demos))
     marginal = hsmm.marginal(model.input_dims)
     table_joint, table_in = hsmm.duration_table(config.rate_hz), marginal.duration_table(config.rate_hz)
     ll = sum(forward(hsmm, hsmm.log_emission(s), table_joint).log_likelihood for s in sequences)
@@ -105,6 +105,15 @@ def fit_model(demos: list[Demonstration], config: TrainConfig) -> tuple[TrainedM
     n_frames = sum(len(s) for s in sequences)
     return model, {"log_likelihood": ll, "log_likelihood_per_frame": ll / n_frames,
                    "train_phase_accuracy": hits / n_frames, "frames": n_frames, "em_log_likelihood": em_history}
+
+
+def meeting_height(demos: list[Demonstration]) -> tuple[float, float] | None:
+    """(share of the two statures at which the givers of ``demos`` hand over, their median
+    stature): the model's ``meeting_height``; None when a stature is missing."""
+    ratio = transfer_height_ratio([HandoverTrack.from_demonstration(d) for d in demos])
+    if ratio is None:
+        return None
+    return ratio, float(np.median([d.giver_height_m for d in demos]))
 
 
 def train(dataset_dir: str | Path, out_path: str | Path, config: TrainConfig | None = None,
@@ -127,7 +136,8 @@ def train(dataset_dir: str | Path, out_path: str | Path, config: TrainConfig | N
     card = _card(model, cfg, dataset_dir, used, train_pairs, held_out, summary, diag, elapsed)
     # every human giver of the dataset, not only the training pair: one pair has one receiver,
     # and a transfer-height law needs receivers of different heights (docs/learning.md)
-    card["human_reference"] = HumanReference.from_demonstrations(demos).to_dict()
+    giver_height_m = None if model.meeting_height is None else model.meeting_height[1]
+    card["human_reference"] = HumanReference.from_demonstrations(demos, giver_height_m).to_dict()
     model = dataclasses.replace(model, card=card)
     out_path = Path(out_path)
     save_model(model, out_path)
@@ -164,6 +174,10 @@ def _card(model: TrainedModel, cfg: TrainConfig, dataset_dir: str | Path, used: 
                                        "centre before the transfer; a robot's TCPs are taken this far ahead of the "
                                        "hand markers the features were learnt on",
                      "normalisation": "z-score per joint dimension (mean/std stored in the .npz)"},
+        "meeting_height": None if model.meeting_height is None else {
+            "ratio": round(model.meeting_height[0], 4), "giver_height_m": round(model.meeting_height[1], 3),
+            "law": "the training givers' hand-centre height at transfer = ratio x (giver + receiver stature); "
+                   "the hsmm planner brings the held object there as the gap to the receiver closes"},
         "hsmm": {"init": hsmm.init.round(4).tolist(), "transition": hsmm.transition.round(4).tolist(),
                  "duration_mean_s": hsmm.duration_mean_s.round(4).tolist(),
                  "duration_std_s": hsmm.duration_std_s.round(4).tolist(),

@@ -66,6 +66,11 @@ class PlannerInput:
     """How far along x (toward the receiver) a receiver hand's tracked point is from the
     object's centre when the hand touches it: half the object's depth plus the hand's own
     half-length. None (unknown) turns the approach limit off."""
+    receiver_height_m: float | None = None
+    """The receiver's stature [m] when the mocap source knows it; None: unknown."""
+    giver_height_m: float | None = None
+    """The giver's stature [m], where the giver is a person (an offline rollout in a person's
+    place); None: the robot's, the stature it stands in for (the model's training givers')."""
 
     def __post_init__(self) -> None:
         for name in ("receiver_left", "receiver_right", "robot_left", "robot_right"):
@@ -183,7 +188,7 @@ class IntegratingPlanner(Planner):
             v_left, v_right, phase = np.zeros(3), np.zeros(3), self._last_phase.copy()
         else:
             obj = obs.object if obs.object is not None and _finite(obs.object) else 0.5 * (left + right)
-            v_left, v_right, phase = self._velocities(rl, rr, left, right, obj, obs.robot_holds, obs.contact_x_m)
+            v_left, v_right, phase = self._velocities(rl, rr, left, right, obj, obs)
             if obs.robot_holds and obs.contact_x_m is not None:
                 v_left, v_right = self._approach_limited(v_left, v_right, rl, rr, obj, obs.contact_x_m)
         v_left, v_right = self._accel_limited("left", v_left), self._accel_limited("right", v_right)
@@ -246,6 +251,8 @@ class IntegratingPlanner(Planner):
 
     @abstractmethod
     def _velocities(self, rl: NDArray[np.float64], rr: NDArray[np.float64], left: NDArray[np.float64],
-                    right: NDArray[np.float64], obj: NDArray[np.float64], robot_holds: bool,
-                    contact_x_m: float | None) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-        """(velocity_left, velocity_right, phase) for finite inputs."""
+                    right: NDArray[np.float64], obj: NDArray[np.float64],
+                    obs: PlannerInput) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """(velocity_left, velocity_right, phase) for finite inputs (the receiver's and robot's
+        hands with missing values already replaced, the object or its stand-in); ``obs`` for
+        the rest of the observation."""

@@ -33,11 +33,11 @@ class BaselinePlanner(IntegratingPlanner):
         self._home: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
         self._last_gaps_m: NDArray[np.float64] | None = None
 
-    def _velocities(self, rl, rr, left, right, obj, robot_holds, contact_x_m):  # type: ignore[no-untyped-def]
+    def _velocities(self, rl, rr, left, right, obj, obs):  # type: ignore[no-untyped-def]
         if self._home is None:
             self._home = (left.copy(), right.copy())
         dt_s = 1.0 / self.rate_hz
-        if not robot_holds:
+        if not obs.robot_holds:
             v_left = (self._home_controller.next_position(left, self._home[0], dt_s) - left) / dt_s
             v_right = (self._home_controller.next_position(right, self._home[1], dt_s) - right) / dt_s
             return v_left, v_right, np.array([0.0, 0.0, 1.0])

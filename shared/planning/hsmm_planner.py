@@ -9,8 +9,9 @@ from shared.learning.features import OnlineFeatures, facing_receiver_hands
 from shared.learning.forward import OnlineForward
 from shared.learning.model import TrainedModel
 from shared.learning.readout import AffineReadout
-from shared.planning.base import IntegratingPlanner, vector_norm
+from shared.planning.base import IntegratingPlanner, PlannerInput, vector_norm
 from shared.planning.limits import PlanLimits
+from shared.planning.meeting_height import MeetingHeight
 
 
 TRANSFER = 1
@@ -42,11 +43,17 @@ class HsmmPlanner(IntegratingPlanner):
     looked 7 cm closer to the receiver and holding the object 7 cm off its usual grasp, and a
     replayed receiver met a robot that hardly moved. Off for rollouts on demonstrations,
     whose giver hands are markers.
+
+    ``meeting_height``: while the robot holds the object and the input gives the receiver's
+    stature, the hands also rise or sink to the model's ``meeting_height`` for that receiver
+    as the gap to the coupling's target closes (``shared.planning.meeting_height``): GMR,
+    taught by one pair, lifts by that pair's amount whoever the receiver is. Off, or without
+    a stature or a learnt ratio, the height is GMR's and the coupling's.
     """
 
     def __init__(self, model: TrainedModel, rate_hz: float | None = None, max_speed_mps: float = 1.2, *,
                  limits: PlanLimits = PlanLimits(), transfer_coupling_s: float | None = 0.15,
-                 tcp_hands: bool = False) -> None:
+                 tcp_hands: bool = False, meeting_height: bool = True) -> None:
         if transfer_coupling_s is not None and not transfer_coupling_s > 0:
             raise ValueError("transfer_coupling_s must be positive or None")
         self.model = model
@@ -60,41 +67,58 @@ class HsmmPlanner(IntegratingPlanner):
         self._features = OnlineFeatures(model.layout, rate, model.dist_ref_m)
         self._forward = OnlineForward(model.hsmm.marginal(model.input_dims), rate)
         self._readout = AffineReadout.from_model(model)
+        self._meeting = MeetingHeight(rate) if meeting_height and model.meeting_height is not None else None
         super().__init__(rate, model.phase_probabilities(model.hsmm.init), limits)
 
     def reset(self, limits: PlanLimits | None = None) -> None:
         super().reset(limits)
         self._features.reset()
         self._forward.reset()
+        if self._meeting is not None:
+            self._meeting.reset()
 
     @property
     def state_bytes(self) -> int:
         """Memory held between steps (bounded: independent of how long it has run)."""
         return self._features.state_bytes + self._forward.state_bytes
 
-    def _velocities(self, rl, rr, left, right, obj, robot_holds, contact_x_m):  # type: ignore[no-untyped-def]
+    def _velocities(self, rl, rr, left, right, obj, obs: PlannerInput):  # type: ignore[no-untyped-def]
         x = self._features.step(rl, rr, left - self._marker_shift, right - self._marker_shift, obj)
         log_b, per_state_v = self._readout(x)
         h = self._forward.step(log_b)
         v = h @ per_state_v  # GMR: the states' conditional velocities mixed by the forward belief
         phase = self.model.phase_probabilities(h)
-        if self.transfer_coupling_s is not None and robot_holds:
-            v = self._coupled(v, float(phase[TRANSFER]), rl, rr, left, right, contact_x_m)
+        if obs.robot_holds and (self.transfer_coupling_s is not None or self._meeting is not None):
+            targets = self._coupling_targets(rl, rr, obs.contact_x_m)
+            plan = left.tolist() + right.tolist()
+            if self.transfer_coupling_s is not None:
+                v = self._coupled(v, float(phase[TRANSFER]), targets, plan)
+            height_m = self.model.meeting_height_m(obs.receiver_height_m, obs.giver_height_m)
+            if self._meeting is not None and height_m is not None:
+                centre = [0.5 * (a + b) for a, b in zip(plan[:3], plan[3:])]
+                meeting = [0.5 * (a + b) for a, b in zip(targets[:3], targets[3:])]
+                # in transfer the coupling owns the hands: both hold, the receiver's hands set the height
+                rise = (1.0 - float(phase[TRANSFER])) * self._meeting.z_velocity(centre, meeting, height_m)
+                v = v + np.array([0.0, 0.0, rise, 0.0, 0.0, rise])
         return self._clamp(v[:3]), self._clamp(v[3:]), phase
 
-    def _coupled(self, v: NDArray[np.float64], p_transfer: float, rl: NDArray[np.float64], rr: NDArray[np.float64],
-                 left: NDArray[np.float64], right: NDArray[np.float64], contact_x_m: float | None) -> NDArray[np.float64]:
-        """``v`` plus ``p_transfer`` x (gap from the plan to where the transfer offset puts the
-        hands next to the receiver's) / ``transfer_coupling_s``. Plain floats on these 6-vectors:
-        the same operations per entry as on arrays, at a fifth of the cost."""
+    def _coupling_targets(self, rl: NDArray[np.float64], rr: NDArray[np.float64],
+                          contact_x_m: float | None) -> list[float]:
+        """(6,) where the transfer offset puts the hands next to the receiver's facing ones
+        (left xyz, right xyz). Plain floats on these 6-vectors: the same operations per entry
+        as on arrays, at a fifth of the cost."""
         offset = self._transfer_offset_m
         if contact_x_m is not None:
             offset = [float(contact_x_m), *offset[1:3], float(contact_x_m), *offset[4:]]
-        facing = facing_receiver_hands(rl, rr).tolist()
-        plan = left.tolist() + right.tolist()
+        return [f - o for f, o in zip(facing_receiver_hands(rl, rr).tolist(), offset)]
+
+    def _coupled(self, v: NDArray[np.float64], p_transfer: float, targets: list[float],
+                 plan: list[float]) -> NDArray[np.float64]:
+        """``v`` plus ``p_transfer`` x (gap from the plan to the coupling's targets) /
+        ``transfer_coupling_s``."""
         coupling_s = self.transfer_coupling_s
-        return np.array([vi + p_transfer * ((f - o) - q) / coupling_s  # type: ignore[operator]
-                         for vi, f, o, q in zip(v.tolist(), facing, offset, plan)])
+        return np.array([vi + p_transfer * (t - q) / coupling_s  # type: ignore[operator]
+                         for vi, t, q in zip(v.tolist(), targets, plan)])
 
     def _clamp(self, v: NDArray[np.float64]) -> NDArray[np.float64]:
         speed = vector_norm(v)

@@ -82,6 +82,7 @@ class PlanningStage(Stage):
                 object=np.array(state.object.position),
                 robot_holds=True if state.held_by_robot is None else any(state.held_by_robot),
                 contact_x_m=self._contact_x_m,
+                receiver_height_m=message.height_m,
             )
         )
         if not (np.all(np.isfinite(output.left)) and np.all(np.isfinite(output.right))):

@@ -38,14 +38,12 @@ def test_closed_loop_handovers_succeed_without_drops(tmp_path, controller, heigh
 
 
 # The human givers' pace: peak hand speed while holding over theirs (0.51 m/s, model card),
-# the median over the handovers. Over 4 handovers it scattered by +-0.12 between runs
-# (0.71-0.96 at 1.55 m), over 10 (what this test runs) 0.86-0.91 at 1.55 m and 0.71-0.80
-# at 1.95 m, where this synthetic tall receiver reaches fast (peaks near 1 m/s) and meets
-# the object after a short giver reach (giver share 0.27-0.38, humans 0.43), and the HSMM
-# was trained on one 1.67 m receiver. 0.8 is issue 9's target; at 1.95 m it is not met
-# yet, and the bound below guards what holds (the old one-state model, or the 1 cm plan
-# lead, gave 0.45-0.6).
-HUMAN_PACE = {1.55: 0.8, 1.95: 0.6}
+# the median over the handovers; issue 9's target is 0.8 at both heights. Over 10 handovers
+# (what this test runs) it measured 0.87 at 1.55 m and 0.85-0.91 at 1.95 m in three runs once
+# the planner brings the object to the height people of these statures meet at; before, a
+# tall receiver took the object low, after a short giver reach, at 0.69-0.80. It scatters by
+# about +-0.07 between runs of the same configuration.
+HUMAN_PACE = {1.55: 0.8, 1.95: 0.8}
 
 
 @pytest.mark.parametrize("height_m", sorted(HUMAN_PACE))
@@ -60,6 +58,8 @@ def test_hsmm_hands_over_at_a_human_givers_pace(tmp_path, height_m):
     likeness = summary["human_likeness"]
     assert likeness["peak_speed_ratio"] >= HUMAN_PACE[height_m], likeness
     assert 0.6 <= likeness["reach_duration_ratio"] <= 1.4, likeness
+    # where people of these statures meet (measured within 1.3 cm median; before, +3 cm at 1.55 m and -10 cm at 1.95 m)
+    assert likeness["transfer_height_abs_error_m"] <= 0.05, likeness
 
 
 def test_demo_records_an_mcap_that_info_can_read(tmp_path):

@@ -8,6 +8,7 @@ the same moment, the transfer; the giver holds a while, lets go, then retreats f
 from __future__ import annotations
 
 import json
+import math
 
 import numpy as np
 import pytest
@@ -81,7 +82,8 @@ def _jittered(duration_s: float, seed: int, offset_s: float = 100.0) -> np.ndarr
 
 
 def _demo(name: str, *, reach_m: float = 0.4, reach_s: float = 1.0, receiver_z_m: float = 0.8,
-          giver_z_m: float = 0.9, pair: tuple[str, str] = ("P01", "P02")) -> Demonstration:
+          giver_z_m: float = 0.9, pair: tuple[str, str] = ("P01", "P02"), giver_height_m: float | None = 1.8,
+          ) -> Demonstration:
     """A human take: transfer-labelled from the end of the reach to the end of the hold."""
     time_s = _uniform(START_S + reach_s + HOLD_S + 0.6)
     end_s = START_S + reach_s
@@ -89,7 +91,7 @@ def _demo(name: str, *, reach_m: float = 0.4, reach_s: float = 1.0, receiver_z_m
     hands = _hands(time_s, reach_m=reach_m, reach_s=reach_s, receiver_z_m=receiver_z_m, giver_z_m=giver_z_m)
     held = 0.5 * (hands["giver_left"] + hands["giver_right"]) + HOLDING_OFFSET  # the object, ahead of the hands
     return Demonstration(name, pair[0], pair[1], "pot", time_s, object=held, phase=phase,
-                         receiver_height_m=STATURE_PER_HAND_HEIGHT * receiver_z_m,
+                         receiver_height_m=STATURE_PER_HAND_HEIGHT * receiver_z_m, giver_height_m=giver_height_m,
                          rate_hz=RATE_HZ, **hands)
 
 
@@ -160,30 +162,31 @@ def test_track_rejects_bad_samples() -> None:
         hand_speeds(HandoverTrack(time_s[:10], **{k: v[:10] for k, v in hands.items()}, transfer_index=0, release_index=9))
 
 
-def test_reference_recovers_a_planted_height_law_and_the_medians() -> None:
+def test_reference_recovers_a_planted_height_share_and_the_medians() -> None:
     receiver_z = np.linspace(0.70, 0.95, 6)
-    # Transfer height 0.3 + 0.8 z = 0.3 + 0.4 h for statures h = 2 z: the giver starts at
-    # 0.3 + 0.8 z - 0.4 * 0.6 and rises 0.24 m.
-    demos = [_demo(f"d#{i}", receiver_z_m=z, giver_z_m=0.3 + 0.8 * z - 0.4 * DIRECTION[2], reach_s=s,
-                   pair=("P01", "P02") if i < 3 else ("P03", "P04"))
-             for i, (z, s) in enumerate(zip(receiver_z, [0.9, 1.0, 1.1, 1.0, 1.2, 0.8]))]
-    ref = HumanReference.from_demonstrations(demos)
-    assert ref.transfer_height_law == "least_squares"
-    assert ref.transfer_height_slope == pytest.approx(0.4, abs=1e-9)
-    assert ref.transfer_height_intercept_m == pytest.approx(0.3, abs=1e-9)
-    assert ref.transfer_height_for(1.8) == pytest.approx(0.3 + 0.8 * 0.9, abs=1e-9)
+    giver_m = [1.6, 1.7, 1.8, 1.9, 1.95, 1.75]
+    # Transfer height 0.29 x (giver + receiver stature), receiver stature h = 2 z: the giver
+    # starts 0.4 * 0.6 below it and rises that much.
+    demos = [_demo(f"d#{i}", receiver_z_m=z, giver_z_m=0.29 * (g + 2 * z) - 0.4 * DIRECTION[2], reach_s=s,
+                   giver_height_m=g, pair=("P01", "P02") if i < 3 else ("P03", "P04"))
+             for i, (z, g, s) in enumerate(zip(receiver_z, giver_m, [0.9, 1.0, 1.1, 1.0, 1.2, 0.8]))]
+    ref = HumanReference.from_demonstrations(demos, giver_height_m=1.82)
+    assert ref.transfer_height_ratio == pytest.approx(0.29, abs=1e-9)
+    assert ref.transfer_height_for(1.95) == pytest.approx(0.29 * (1.82 + 1.95), abs=1e-9)
+    assert HumanReference.from_demonstrations(demos).giver_height_m == pytest.approx(1.775)  # their median
     assert ref.reach_duration_s == pytest.approx(START_S + 1.0, abs=1.0 / RATE_HZ)
     assert ref.peak_speed_mps == pytest.approx(1.875 * 0.4 / 1.0, rel=0.02)
     assert ref.giver_share == pytest.approx(0.4 / 0.7, abs=1e-9)
     assert (ref.n_demonstrations, ref.pairs) == (6, ("P01_P02", "P03_P04"))
 
 
-def test_one_receiver_height_gives_a_flat_law_at_the_median() -> None:
-    demos = [_demo(f"d#{i}", receiver_z_m=0.8 + 0.01 * i, giver_z_m=0.7 + 0.1 * i) for i in range(3)]
+def test_without_statures_every_receiver_gets_the_median_height() -> None:
+    demos = [_demo(f"d#{i}", giver_z_m=0.7 + 0.1 * i, giver_height_m=None if i == 1 else 1.8) for i in range(3)]
     ref = HumanReference.from_demonstrations(demos)
-    assert (ref.transfer_height_law, ref.transfer_height_slope) == ("median", 0.0)
-    assert ref.transfer_height_intercept_m == pytest.approx(0.8 + 0.4 * DIRECTION[2], abs=1e-9)
-    assert ref.receiver_height_span_m == pytest.approx(0.04)
+    assert (ref.transfer_height_ratio, ref.giver_height_m) == (None, None)
+    assert ref.transfer_height_for(1.6) == ref.transfer_height_for(None) == pytest.approx(0.8 + 0.4 * DIRECTION[2], abs=1e-9)
+    with_statures = HumanReference.from_demonstrations([_demo("d#1")])
+    assert math.isnan(with_statures.transfer_height_for(None))  # the law needs the receiver's stature
 
 
 def test_reference_refuses_what_it_cannot_measure() -> None:

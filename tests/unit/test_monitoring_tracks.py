@@ -70,8 +70,7 @@ def test_tracks_follow_the_events_and_the_holding_flags(trace: Trace) -> None:
 
 def test_summary_compares_the_robot_with_the_human_reference(trace: Trace) -> None:
     reference = HumanReference(peak_speed_mps=0.5625, reach_duration_s=1.25, giver_share=0.5,
-                               transfer_height_intercept_m=0.1, transfer_height_slope=0.5,
-                               transfer_height_law="least_squares", receiver_height_span_m=0.1,
+                               transfer_height_ratio=0.25, transfer_height_median_m=0.9, giver_height_m=2.2,
                                n_demonstrations=2, pairs=("P07_P08",))
     likeness = summarize(trace, requested=2, controller="hsmm", recording=None, reference=reference)["human_likeness"]
     assert likeness["n_handovers"] == 2 and likeness["skipped"] == 0
@@ -79,7 +78,7 @@ def test_summary_compares_the_robot_with_the_human_reference(trace: Trace) -> No
     assert likeness["peak_speed_ratio"] == pytest.approx(1.0, abs=0.03)
     assert likeness["reach_duration_ratio"] == pytest.approx(REACH_S / 1.25, abs=0.02)
     assert likeness["giver_share"] == pytest.approx(REACH_M / (REACH_M + RECEIVER_M), abs=0.01)
-    # the receiver is 1.8 m tall: the law says 0.1 + 0.5 * 1.8 = 1.0 m; the robot hands it over at 1.0 m
+    # the receiver is 1.8 m tall: the law says 0.25 * (2.2 + 1.8) = 1.0 m; the robot hands it over at 1.0 m
     assert likeness["transfer_height_error_m"] == pytest.approx(0.0, abs=1e-6)
 
 

@@ -133,6 +133,17 @@ def test_load_model_errors(tmp_path: Path, trained) -> None:  # type: ignore[no-
     np.savez(tmp_path / "layout.npz", **{**arrays, "meta_json": np.array(json.dumps(meta))})
     with pytest.raises(ModelError, match="does not match layout"):
         load_model(tmp_path / "layout.npz")
+    meta["layout"]["inputs"] = ["receiver_pos", "receiver_vel", "distances"]
+    np.savez(tmp_path / "v3.npz", **{**{k: v for k, v in arrays.items() if k != "meeting_height"},
+                                     "meta_json": np.array(json.dumps(meta))})
+    with pytest.raises(ModelError, match="meeting_height"):
+        load_model(tmp_path / "v3.npz")
+    np.savez(tmp_path / "tall.npz", **{**arrays, "meeting_height": np.array([0.29, 3.0]), "meta_json": np.array(json.dumps(meta))})
+    with pytest.raises(ModelError, match="giver stature"):
+        load_model(tmp_path / "tall.npz")
+    np.savez(tmp_path / "none.npz", **{**arrays, "meeting_height": np.array([np.nan, np.nan]),
+                                       "meta_json": np.array(json.dumps(meta))})
+    assert load_model(tmp_path / "none.npz").meeting_height is None  # a dataset without statures
 
 
 def test_shipped_default_model_loads() -> None:
@@ -194,6 +205,43 @@ def test_tcp_hands_are_seen_where_a_persons_hand_markers_would_be(trained) -> No
         np.testing.assert_allclose(b.left, a.left + shift, atol=1e-9)
         np.testing.assert_allclose(b.phase, a.phase, atol=1e-12)
         left, right = a.left, a.right
+
+
+def _kinematic_handover(model, stature_m: float, *, meeting_height: bool = True) -> float:  # type: ignore[no-untyped-def]
+    """The hsmm planner against the synthetic receiver of this stature, with arms that go
+    exactly where planned and an object between them: the hands' height when the receiver
+    takes hold. The receiver reaches for the object wherever it is held, as in the sim."""
+    from shared.mocap.receiver import ReactiveReceiver
+    from shared.mocap.receiver_params import ReceiverParams
+    from shared.mocap.source import ObjectObservation, Phase
+
+    receiver = ReactiveReceiver(ReceiverParams(height_m=stature_m, variability=0.0, seed=1))
+    planner = HsmmPlanner(model, rate_hz=120.0, tcp_hands=True, meeting_height=meeting_height)
+    left, right = np.array([0.29, 0.15, 1.0]), np.array([0.29, -0.15, 1.0])  # the sim's holding posture
+    for k in range(120 * 8):
+        centre = 0.5 * (left + right)
+        frame = receiver.next_frame(k / 120.0, scene=ObjectObservation(centre, half_width_m=0.15, half_depth_m=0.105))
+        if receiver.phase is Phase.TRANSFER:
+            return float(centre[2])
+        out = planner.step(PlannerInput(k / 120.0, frame.left, frame.right, left, right, centre,
+                                        contact_x_m=0.15, receiver_height_m=stature_m))
+        left, right = out.left, out.right
+    raise AssertionError(f"the {stature_m} m receiver never took hold")
+
+
+def test_the_robot_hands_over_at_the_height_people_of_these_statures_meet(trained) -> None:  # type: ignore[no-untyped-def]
+    """Trained on one pair, GMR lifts the object by that pair's amount whoever the receiver
+    is; with the learnt share of the two statures the planner meets a 1.55 m and a 1.95 m
+    receiver where the training giver would (data/demos: ratio 0.294, giver 1.82 m)."""
+    _, path = trained
+    model = load_model(path)
+    ratio, giver_m = model.meeting_height
+    assert 0.27 < ratio < 0.32 and giver_m == pytest.approx(1.82)
+    heights = {h: _kinematic_handover(model, h) for h in (1.55, 1.95)}
+    for stature_m, height_m in heights.items():
+        assert height_m == pytest.approx(model.meeting_height_m(stature_m), abs=0.03), heights
+    unsteered = {h: _kinematic_handover(model, h, meeting_height=False) for h in (1.55, 1.95)}
+    assert heights[1.95] - heights[1.55] > 0.08 > 0.04 > abs(unsteered[1.95] - unsteered[1.55]), (heights, unsteered)
 
 
 def test_sub_state_labels_split_each_labelled_run_in_time() -> None:
