@@ -36,10 +36,12 @@ REFERENCE_REPEATS = 3
 
 
 def _stream(demos, rate_hz: float, n: int) -> list[PlannerInput]:  # type: ignore[no-untyped-def]
-    """n observations: held-out handovers played back to back (robot hands from the human)."""
+    """n observations: held-out handovers played back to back (robot hands from the human), each
+    with the receiver's stature, as the synthetic receivers send it (the meeting height runs)."""
     frames = []
     for d in (resample(x, rate_hz) for x in demos):
-        frames += [PlannerInput(0.0, d.receiver_left[t], d.receiver_right[t], d.giver_left[t], d.giver_right[t], d.object[t])
+        frames += [PlannerInput(0.0, d.receiver_left[t], d.receiver_right[t], d.giver_left[t], d.giver_right[t], d.object[t],
+                                receiver_height_m=d.receiver_height_m)
                    for t in range(len(d))]
     return [frames[i % len(frames)] for i in range(n)]
 

@@ -67,6 +67,7 @@ hsmm:                    # the learned controller
   model: models/hsmm/default.npz   # relative to the repository root
   max_speed_mps: 1.2
   transfer_coupling_s: 0.15        # transfer state pulls the hands to the receiver's in this time (null: off)
+  giver_height_m: null             # stature the robot stands in for: sets the meeting height (null: the model's, 1.82 m)
 
 baseline:                # the paper's comparison controller
   speed_limit_mps: 0.5

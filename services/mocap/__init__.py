@@ -27,7 +27,9 @@ HELP = "receiver hands: synthetic reactive receiver (default), demo replay or Op
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--source", choices=("synthetic", "replay", "replay-reach", "natnet"), default=None)
     parser.add_argument("--receiver-height", type=float, default=None, metavar="M",
-                        help="synthetic receiver's height in metres (default: varied 1.55-1.95)")
+                        help="receiver's stature in metres: the synthetic receiver's (default: varied 1.55-1.95); "
+                             "with natnet or a replay without anthropometrics, the person's, sent as height_m so "
+                             "the hsmm planner meets them at their height")
     parser.add_argument("--seed", type=int, default=None, help="seed of the varied receivers")
     parser.add_argument("--demo", default=None, metavar="FILE", help="dataset CSV take to replay")
     parser.add_argument("--receiver-demo", default=None, metavar="FILE",
@@ -90,7 +92,7 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
                         right=frame.right.tolist(),
                         object=None if frame.object is None else frame.object.tolist(),
                         phase=None if frame.phase is None else str(frame.phase),
-                        height_m=frame.height_m,
+                        height_m=frame.height_m if frame.height_m is not None else config.receiver_height_m,
                         stand=None if stance is None else [stance.standing_x_m, stance.lateral_y_m],
                     ))
                 for name, value in source.counts().items():

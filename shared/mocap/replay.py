@@ -118,6 +118,8 @@ class DemonstrationReplay(MocapSource):
         self._right = right
         self._object = _fill_gaps(time_s, demonstration.object, "object")
         self._phases = _phase_labels(demonstration.phase, time_s.size)
+        self._height_m: float | None = getattr(demonstration, "receiver_height_m", None)
+        """The replayed person's stature (the dataset's anthropometrics), when known."""
         self._period_s = float(time_s[-1] - time_s[0] + np.mean(np.diff(time_s)))
         self._start_s = start_s
         self._finished = False
@@ -156,6 +158,7 @@ class DemonstrationReplay(MocapSource):
             right=self._interp(self._right, t),
             object=None if self._object is None else self._interp(self._object, t),
             phase=self._phases[max(index, 0)],
+            height_m=self._height_m,
         )
 
     def _interp(self, values: NDArray[np.float64], t: float) -> NDArray[np.float64]:

@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from shared.config import REPO_ROOT, section
+from shared.errors import ConfigError
 from shared.contract import HandoverStart, HandsPlan, Message, ReceiverHands, RobotState
 from shared.planning import Planner, PlannerInput, PlanningConfig, handover_limits
 from shared.stages.base import Stage
@@ -21,6 +22,13 @@ class HsmmServiceConfig:
     model: str = "models/hsmm/default.npz"
     max_speed_mps: float = 1.2
     transfer_coupling_s: float | None = 0.15
+    giver_height_m: float | None = None
+    """The stature [m] of the giver the robot stands in for, which sets the meeting height;
+    None: the model's training givers' (``TrainedModel.meeting_height``)."""
+
+    def __post_init__(self) -> None:
+        if self.giver_height_m is not None and not 1.0 <= self.giver_height_m <= 2.3:
+            raise ConfigError(f"hsmm.giver_height_m must be in [1.0, 2.3] m or null, got {self.giver_height_m!r}")
 
 
 @dataclass(frozen=True)
@@ -46,9 +54,11 @@ class PlanningStage(Stage):
     INPUTS = (ReceiverHands, RobotState)
     OUTPUT = HandsPlan
 
-    def __init__(self, controller: str, planner: Planner, config: PlanningConfig) -> None:
+    def __init__(self, controller: str, planner: Planner, config: PlanningConfig,
+                 giver_height_m: float | None = None) -> None:
         super().__init__()
         self.controller = controller
+        self._giver_height_m = giver_height_m
         self.planner = planner
         self._config = config
         self._base_limits = planner.limits
@@ -83,6 +93,7 @@ class PlanningStage(Stage):
                 robot_holds=True if state.held_by_robot is None else any(state.held_by_robot),
                 contact_x_m=self._contact_x_m,
                 receiver_height_m=message.height_m,
+                giver_height_m=self._giver_height_m,
             )
         )
         if not (np.all(np.isfinite(output.left)) and np.all(np.isfinite(output.right))):
@@ -114,7 +125,7 @@ def hsmm_stage(tree: dict[str, Any]) -> PlanningStage:
     rate_hz = section(tree, "control", ControlConfig).rate_hz
     planner = HsmmPlanner(model, rate_hz, config.max_speed_mps, limits=plan_limits(tree),
                           transfer_coupling_s=config.transfer_coupling_s, tcp_hands=True)
-    return PlanningStage("hsmm", planner, section(tree, "planning", PlanningConfig))
+    return PlanningStage("hsmm", planner, section(tree, "planning", PlanningConfig), config.giver_height_m)
 
 
 def baseline_stage(tree: dict[str, Any]) -> PlanningStage:

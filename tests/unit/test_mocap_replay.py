@@ -45,6 +45,16 @@ def test_interpolates_between_samples_and_holds_phase() -> None:
     assert frame.phase is Phase.REACH
     assert replay.next_frame(100.75).phase is None  # blank label at sample 7
     assert replay.next_frame(100.45).phase is Phase.TRANSFER
+    assert frame.height_m is None  # a recording without anthropometrics
+
+
+def test_a_replayed_person_is_as_tall_as_the_dataset_says() -> None:
+    @dataclass(frozen=True)
+    class Measured(FakeDemonstration):
+        receiver_height_m: float = 1.58
+
+    frame = DemonstrationReplay(Measured(**vars(demo())), start_s=0.0).next_frame(0.1)
+    assert frame is not None and frame.height_m == 1.58  # what the hsmm planner's meeting height needs
 
 
 def test_speed_factor_scales_demonstration_time() -> None:

@@ -28,6 +28,15 @@ def test_limits_can_be_switched_off_and_bad_values_are_config_errors():
             section(load_config(overrides=[override]), "planning", PlanningConfig)
 
 
+def test_the_giver_stature_the_robot_stands_in_for_is_checked():
+    from shared.stages.planning import HsmmServiceConfig
+
+    assert section(load_config(), "hsmm", HsmmServiceConfig).giver_height_m is None  # the model's
+    assert section(load_config(overrides=["hsmm.giver_height_m=1.6"]), "hsmm", HsmmServiceConfig).giver_height_m == 1.6
+    with pytest.raises(ConfigError, match="giver_height_m"):
+        section(load_config(overrides=["hsmm.giver_height_m=160"]), "hsmm", HsmmServiceConfig)
+
+
 def test_contact_point_is_half_the_announced_depth_plus_the_hand_offset():
     config = PlanningConfig(hand_contact_offset_m=0.045)
     base = plan_limits(load_config())

@@ -188,14 +188,18 @@ def human_comparison(tree: dict, controller: str, receiver_demo: Path | None) ->
 
 
 def _replay_start(comparison: dict) -> list[str]:
-    """With a replayed take, the robot holds the object where that take's giver held it at
-    the start (``sim.hold_center_m``): the path it is compared with starts there too, and
-    the take's receiver reaches for an object where it was recorded."""
+    """With a replayed take, the robot plays that take's giver: it holds the object where the
+    giver held it at the start (``sim.hold_center_m``), so the path it is compared with starts
+    there too and the take's receiver reaches for an object where it was recorded, and it
+    meets the receiver at the height of a giver of that stature (``hsmm.giver_height_m``)."""
     replayed = comparison.get("replayed")
     if replayed is None:
         return []
     x, y, z = (round(float(v), 4) for v in replayed.object[0])
-    return [f"sim.hold_center_m=[{x}, {y}, {z}]"]
+    overrides = [f"sim.hold_center_m=[{x}, {y}, {z}]"]
+    if replayed.giver_height_m is not None:
+        overrides.append(f"hsmm.giver_height_m={replayed.giver_height_m}")
+    return overrides
 
 
 def _replayed_object(comparison: dict) -> str | None:
