@@ -61,10 +61,11 @@ def receiver_params(config: MocapConfig, index: int) -> ReceiverParams:
 
 
 def first_handover(path: str | Path) -> Demonstration:
-    """The first handover of a dataset CSV take (the one replay plays)."""
-    from shared.data import load_take
+    """The first handover of a dataset CSV take (the one replay plays), with its people's
+    statures when the take sits in a dataset that has the measurements file."""
+    from shared.data.dataset import load_take, measurements_near
 
-    demonstrations, _ = load_take(Path(path))
+    demonstrations, _ = load_take(Path(path), measurements=measurements_near(path))
     if not demonstrations:
         raise DatasetError(f"{path} holds no usable handover")
     return demonstrations[0]

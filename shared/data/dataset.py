@@ -129,6 +129,18 @@ def load_measurements(path: str | Path) -> dict[str, Anthropometrics]:
     return out
 
 
+def measurements_near(take: str | Path) -> dict[str, Anthropometrics]:
+    """The measurements of the dataset a take file belongs to: ``MEASUREMENTS_FILE`` in one of
+    the three folders above it (the published layout keeps it at the root, two levels above
+    ``Pab_Pcd/OptiTrack_Global_Frame/``); empty when there is none. So a single replayed take
+    knows how tall its people are, as the dataset does."""
+    for folder in list(Path(take).resolve().parents)[:3]:
+        candidate = folder / MEASUREMENTS_FILE
+        if candidate.is_file():
+            return load_measurements(candidate)
+    return {}
+
+
 def _cell(row: list[str], col: int | None) -> float | None:
     try:
         return float(row[col]) if col is not None else None

@@ -133,8 +133,9 @@ class HandSpeeds:
     right_mps: NDArray[np.float64]
 
 
-def hand_speeds(track: HandoverTrack) -> HandSpeeds:
-    """Giver hand speeds by one estimator for people and robot alike.
+def hand_speeds(track: HandoverTrack, *, receiver: bool = False) -> HandSpeeds:
+    """Giver (or, with ``receiver``, receiver) hand speeds by one estimator for people and
+    robot alike.
 
     Positions are linearly interpolated onto a uniform ``SPEED_RATE_HZ`` grid from the first
     stamp, smoothed by a centred moving average spanning ``SPEED_SMOOTHING_S`` (11 samples),
@@ -149,7 +150,8 @@ def hand_speeds(track: HandoverTrack) -> HandSpeeds:
         raise ValueError(f"a track of {duration_s:.3f} s is too short for speeds (needs {(2 * half + 1) / SPEED_RATE_HZ:.2f} s)")
     window = np.full(2 * half + 1, 1.0 / (2 * half + 1))
     speeds = []
-    for hand in (track.giver_left, track.giver_right):
+    hands = (track.receiver_left, track.receiver_right) if receiver else (track.giver_left, track.giver_right)
+    for hand in hands:
         on_grid = np.stack([np.interp(grid, track.time_s, hand[:, k]) for k in range(3)], axis=1)
         smooth = np.stack([np.convolve(on_grid[:, k], window, mode="valid") for k in range(3)], axis=1)
         speeds.append(np.linalg.norm(np.gradient(smooth, 1.0 / SPEED_RATE_HZ, axis=0), axis=1))
@@ -166,6 +168,19 @@ def peak_speed_mps(track: HandoverTrack) -> float:
     if not holding.any():
         return math.nan
     return float(max(speeds.left_mps[holding].max(), speeds.right_mps[holding].max()))
+
+
+def receiver_peak_speed_mps(track: HandoverTrack) -> float:
+    """Highest :func:`hand_speeds` of either receiver hand during the reach (grid times up to
+    the transfer sample): how fast the person taking the object comes; NaN without transfer.
+    The same estimator as the giver's, so a synthetic receiver is judged against the data's."""
+    if track.transfer_index is None:
+        return math.nan
+    speeds = hand_speeds(track, receiver=True)
+    reaching = speeds.time_s <= track.time_s[track.transfer_index] + 1e-9
+    if not reaching.any():
+        return math.nan
+    return float(max(speeds.left_mps[reaching].max(), speeds.right_mps[reaching].max()))
 
 
 def reach_duration_s(track: HandoverTrack) -> float:
@@ -216,8 +231,8 @@ def transfer_height_ratio(tracks: list[HandoverTrack]) -> float | None:
 class HumanReference:
     """The human givers of a set of demonstrations, by the definitions above.
 
-    ``peak_speed_mps``, ``reach_duration_s``, ``giver_share``: medians over the
-    demonstrations. Transfer height is a share of the two statures
+    ``peak_speed_mps``, ``reach_duration_s``, ``giver_share``, ``receiver_peak_speed_mps``:
+    medians over the demonstrations (the last the receivers', to judge a synthetic one by). Transfer height is a share of the two statures
     (:func:`transfer_height_ratio`): ``transfer_height_ratio * (giver_height_m + h)`` for a
     receiver of stature h, where ``giver_height_m`` is the giver a robot stands in for (the
     model's training givers). Without statures in the dataset the ratio is None and every
@@ -229,6 +244,7 @@ class HumanReference:
     peak_speed_mps: float
     reach_duration_s: float
     giver_share: float
+    receiver_peak_speed_mps: float
     transfer_height_ratio: float | None
     transfer_height_median_m: float
     giver_height_m: float | None
@@ -259,6 +275,7 @@ class HumanReference:
             peak_speed_mps=_median([peak_speed_mps(t) for t in tracks]),
             reach_duration_s=_median([reach_duration_s(t) for t in tracks]),
             giver_share=_median([giver_share(t) for t in tracks]),
+            receiver_peak_speed_mps=_median([receiver_peak_speed_mps(t) for t in tracks]),
             transfer_height_ratio=ratio, transfer_height_median_m=_median([transfer_height_m(t) for t in tracks]),
             giver_height_m=giver_height_m, n_demonstrations=len(demos), pairs=tuple(sorted({d.pair for d in demos})),
         )
@@ -292,7 +309,9 @@ def human_likeness(tracks: list[HandoverTrack], reference: HumanReference) -> di
     ``peak_speed_ratio`` and ``reach_duration_ratio``: median over the robot's handovers
     divided by the human median; ``giver_share`` (robot median) beside ``giver_share_human``;
     ``transfer_height_error_m``: median of (robot transfer height - human law's height for
-    that handover's receiver), signed, and ``transfer_height_abs_error_m`` of its magnitude.
+    that handover's receiver), signed, and ``transfer_height_abs_error_m`` of its magnitude;
+    ``receiver_peak_speed_ratio``: the (synthetic or replayed) receiver's median reach peak
+    speed over the data's receivers', so the person the robot is measured with is checked too.
     Handovers without transfer (failed) are left out of the medians and counted in
     ``skipped``; a value that cannot be computed is None (JSON null).
     """
@@ -306,13 +325,15 @@ def human_likeness(tracks: list[HandoverTrack], reference: HumanReference) -> di
         rows.append({
             "index": index, "transferred": True, "peak_speed_mps": peak_speed_mps(track),
             "reach_duration_s": reach_duration_s(track), "giver_share": giver_share(track),
-            "transfer_height_m": height_m, "receiver_height_m": track.receiver_height_m,
+            "receiver_peak_speed_mps": receiver_peak_speed_mps(track), "transfer_height_m": height_m,
+            "receiver_height_m": track.receiver_height_m,
             "transfer_height_human_m": reference_m, "transfer_height_error_m": height_m - reference_m,
         })
     done = [r for r in rows if r["transferred"]]
     peak = _median([r["peak_speed_mps"] for r in done])
     reach = _median([r["reach_duration_s"] for r in done])
     errors = [r["transfer_height_error_m"] for r in done]
+    receiver_peak = _median([r["receiver_peak_speed_mps"] for r in done])
     return {
         "peak_speed_ratio": _json(peak / reference.peak_speed_mps),
         "reach_duration_ratio": _json(reach / reference.reach_duration_s),
@@ -322,6 +343,9 @@ def human_likeness(tracks: list[HandoverTrack], reference: HumanReference) -> di
         "transfer_height_abs_error_m": _json(_median([abs(e) for e in errors])),
         "peak_speed_mps": _json(peak), "peak_speed_human_mps": _json(reference.peak_speed_mps),
         "reach_duration_s": _json(reach), "reach_duration_human_s": _json(reference.reach_duration_s),
+        "receiver_peak_speed_ratio": _json(receiver_peak / reference.receiver_peak_speed_mps),
+        "receiver_peak_speed_mps": _json(receiver_peak),
+        "receiver_peak_speed_human_mps": _json(reference.receiver_peak_speed_mps),
         "n_handovers": len(done), "skipped": len(rows) - len(done),
         "per_handover": [{k: _json(v) if isinstance(v, float) else v for k, v in r.items()} for r in rows],
     }

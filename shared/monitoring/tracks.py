@@ -6,7 +6,10 @@ human givers on the robot's *measured* hands: ``robot/state`` between a handover
 clock, the same clock that stamps the states), with the receiver's hands from
 ``mocap/receiver`` interpolated at the states' stamps (and its stature, when the source
 sends it). The giver holds while any gripper
-holds the object; the receiver holds once both of its hands do.
+holds the object; the receiver holds once both of its hands do. A track starts where the
+handover's receiver appears: the varied synthetic receivers are a new person from the
+handover start, and the previous person's last frames (still carrying the last object)
+are not this one's reach.
 """
 
 from __future__ import annotations
@@ -35,11 +38,25 @@ def handover_tracks(trace: Trace) -> list[HandoverTrack]:
         start_s = max((s for s in starts if s <= end_s), default=None)
         if start_s is None:
             continue
-        chosen = [states[i] for i in np.flatnonzero((state_s >= start_s) & (state_s <= end_s))]
-        window = (frame_s >= start_s - 0.5) & (frame_s <= end_s)
-        if len(chosen) >= MIN_SAMPLES and np.count_nonzero(window) >= 2:
-            tracks.append(_track(chosen, [frames[i] for i in np.flatnonzero(window)]))
+        window = [frames[i] for i in np.flatnonzero((frame_s >= start_s - 0.5) & (frame_s <= end_s))]
+        window = window[_this_persons_frames(window):]
+        begin_s = max(start_s, window[0].stamp) if window else start_s
+        chosen = [states[i] for i in np.flatnonzero((state_s >= begin_s) & (state_s <= end_s))]
+        if len(chosen) >= MIN_SAMPLES and len(window) >= 2:
+            tracks.append(_track(chosen, window))
     return tracks
+
+
+def _this_persons_frames(frames: list[ReceiverHands]) -> int:
+    """Index of the first of the trailing frames that show the same person (stature and
+    stand) as the last one; 0 when it never changes (or the source knows neither)."""
+    if not frames:
+        return 0
+    person = (frames[-1].height_m, frames[-1].stand)
+    first = len(frames) - 1
+    while first > 0 and (frames[first - 1].height_m, frames[first - 1].stand) == person:
+        first -= 1
+    return first
 
 
 def _track(states: list[RobotState], frames: list[ReceiverHands]) -> HandoverTrack:

@@ -45,6 +45,11 @@ class PlanningStage(Stage):
     The planner restarts on every handover start, with the limits the library builds
     for the announced object; frames before the first state of a handover produce nothing.
 
+    A receiver whose stance (``height_m``, ``stand``) changes is another person (the varied
+    synthetic receivers change at a handover start, and the previous one's last frames can
+    arrive after the restart): the planner starts the handover again, so the step from one
+    person's hands to the next is not read as a reach (``receiver_changed`` counts it).
+
     Both planners may run in one cell: a handover start that names a ``controller``
     lets only that planner publish for the handover (the other keeps stepping, so
     either can take the next one, and counts ``standby``); without the field every
@@ -64,6 +69,7 @@ class PlanningStage(Stage):
         self._base_limits = planner.limits
         self._state: RobotState | None = None
         self._contact_x_m: float | None = None
+        self._person: tuple[object, object] | None = None
         self._active = True
 
     def restart(self, start: HandoverStart) -> None:
@@ -78,6 +84,11 @@ class PlanningStage(Stage):
             return None
         if not isinstance(message, ReceiverHands):
             return None
+        person = (message.height_m, message.stand)
+        if self._person is not None and person != self._person:
+            self.planner.reset(self.planner.limits)
+            self.count("receiver_changed")
+        self._person = person
         state = self._state
         if state is None:
             self.count("waiting_for_state")

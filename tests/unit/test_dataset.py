@@ -159,3 +159,17 @@ def test_gzip_take_reads_like_plain(dataset: Path, tmp_path: Path) -> None:
     a, _ = load_take(_take(dataset))
     b, _ = load_take(gz)
     np.testing.assert_allclose(a[0].receiver_right, b[0].receiver_right)
+
+
+def test_a_single_take_finds_its_datasets_measurements(dataset: Path, tmp_path: Path) -> None:
+    from shared.data.dataset import load_measurements, measurements_near
+
+    measured = load_measurements(dataset / "participant_anthropomorphic_measurements.csv")
+    assert measurements_near(_take(dataset)) == measured  # two folders above OptiTrack_Global_Frame
+    header, rows = _read(_take(dataset))
+    alone = _write(tmp_path / "P07_P08_double_pot.csv", header, rows)
+    assert measurements_near(alone) == {}  # a take on its own: nobody's stature is known
+    from services.mocap.sources import first_handover
+
+    assert first_handover(_take(dataset)).receiver_height_m == measured["P08"].height_m
+    assert first_handover(alone).receiver_height_m is None

@@ -24,6 +24,7 @@ from shared.learning.likeness import (
     path_metrics,
     peak_speed_mps,
     reach_duration_s,
+    receiver_peak_speed_mps,
     transfer_height_m,
 )
 
@@ -107,6 +108,7 @@ def test_reach_duration_share_and_height_are_the_planted_ones() -> None:
     assert giver_share(track) == pytest.approx(0.4 / (0.4 + 0.3), abs=1e-9)
     assert transfer_height_m(track) == pytest.approx(0.9 + 0.4 * DIRECTION[2], abs=1e-9)
     assert track.receiver_height_m == pytest.approx(1.6)
+    assert receiver_peak_speed_mps(track) == pytest.approx(1.875 * 0.3 / 1.0, rel=0.02)  # the receiver's own reach
 
 
 def test_speed_after_release_does_not_count() -> None:
@@ -177,6 +179,7 @@ def test_reference_recovers_a_planted_height_share_and_the_medians() -> None:
     assert ref.reach_duration_s == pytest.approx(START_S + 1.0, abs=1.0 / RATE_HZ)
     assert ref.peak_speed_mps == pytest.approx(1.875 * 0.4 / 1.0, rel=0.02)
     assert ref.giver_share == pytest.approx(0.4 / 0.7, abs=1e-9)
+    assert ref.receiver_peak_speed_mps == pytest.approx(1.875 * 0.3 / 1.0, rel=0.05)
     assert (ref.n_demonstrations, ref.pairs) == (6, ("P01_P02", "P03_P04"))
 
 

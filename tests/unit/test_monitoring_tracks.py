@@ -69,7 +69,7 @@ def test_tracks_follow_the_events_and_the_holding_flags(trace: Trace) -> None:
 
 
 def test_summary_compares_the_robot_with_the_human_reference(trace: Trace) -> None:
-    reference = HumanReference(peak_speed_mps=0.5625, reach_duration_s=1.25, giver_share=0.5,
+    reference = HumanReference(peak_speed_mps=0.5625, reach_duration_s=1.25, giver_share=0.5, receiver_peak_speed_mps=0.375,
                                transfer_height_ratio=0.25, transfer_height_median_m=0.9, giver_height_m=2.2,
                                n_demonstrations=2, pairs=("P07_P08",))
     likeness = summarize(trace, requested=2, controller="hsmm", recording=None, reference=reference)["human_likeness"]
@@ -78,6 +78,7 @@ def test_summary_compares_the_robot_with_the_human_reference(trace: Trace) -> No
     assert likeness["peak_speed_ratio"] == pytest.approx(1.0, abs=0.03)
     assert likeness["reach_duration_ratio"] == pytest.approx(REACH_S / 1.25, abs=0.02)
     assert likeness["giver_share"] == pytest.approx(REACH_M / (REACH_M + RECEIVER_M), abs=0.01)
+    assert likeness["receiver_peak_speed_ratio"] == pytest.approx(1.0, abs=0.03)  # 1.875 x 0.2 m / 1 s
     # the receiver is 1.8 m tall: the law says 0.25 * (2.2 + 1.8) = 1.0 m; the robot hands it over at 1.0 m
     assert likeness["transfer_height_error_m"] == pytest.approx(0.0, abs=1e-6)
 
@@ -87,3 +88,23 @@ def test_a_handover_seen_too_briefly_gives_no_track() -> None:
     trace.messages["HandoverStart"].append(_start(0.0, 0))
     trace.messages["HandoverEnd"].append(_end(0.05, 0))
     assert handover_tracks(trace) == []
+
+
+def test_the_previous_persons_last_frames_are_not_this_ones_reach(trace: Trace) -> None:
+    """At a handover start the varied receiver is a new person; the old one's last frames,
+    still carrying the last object 30 cm away, arrive just after the start."""
+    clean = handover_tracks(trace)
+    start_s = 103.0
+    for k, stamp_s in enumerate((start_s - 0.2, start_s + 0.001, start_s + 0.006)):
+        trace.messages["ReceiverHands"].append(Seen(stamp_s, ReceiverHands(
+            left=[0.75, -0.1, 1.1], right=[0.75, 0.1, 1.1], height_m=1.6, stand=(0.9, 0.0), stamp=stamp_s,
+            origin=stamp_s)))
+    trace.messages["ReceiverHands"].sort(key=lambda seen: seen.message.stamp)
+    tracks = handover_tracks(trace)
+    assert tracks[1].time_s[0] > start_s + 0.006  # from the new person's first frame
+    assert tracks[1].receiver_height_m == 1.8
+    np.testing.assert_allclose(tracks[1].receiver_left[0], clean[1].receiver_left[1], atol=0.002)
+    from shared.learning.likeness import giver_share, receiver_peak_speed_mps
+
+    assert giver_share(tracks[1]) == pytest.approx(giver_share(clean[1]), abs=0.01)
+    assert receiver_peak_speed_mps(tracks[1]) == pytest.approx(receiver_peak_speed_mps(clean[1]), rel=0.05)
