@@ -279,9 +279,13 @@ class ReactiveReceiver(MocapSource):
         self._previous_goal = goal.copy()
 
     def _stretch_for_moving_goal(self, goal: NDArray[np.float64]) -> None:
-        """A goal that moved by d metres gets d / speed more time, so re-targeting stays human-paced."""
-        moved_m = np.linalg.norm(goal - self._previous_goal, axis=1)
-        self._end_s = self._end_s + moved_m / self._speed_m_s
+        """A goal whose distance from the hand grew (shrank) by d metres gets d / speed more
+        (less) time, so re-targeting keeps the reach at the person's pace: an object the giver
+        brings closer is met sooner, not approached more slowly (which made the loop's
+        receivers peak at 0.69 m/s where the data's do at 0.98)."""
+        positions = np.stack([hand.position for hand in self._hands])
+        closer_m = np.linalg.norm(self._previous_goal - positions, axis=1) - np.linalg.norm(goal - positions, axis=1)
+        self._end_s = self._end_s - closer_m / self._speed_m_s
         self._previous_goal = goal.copy()
 
     def _arrived(self, grasp: NDArray[np.float64]) -> bool:

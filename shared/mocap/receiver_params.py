@@ -85,8 +85,8 @@ class ReceiverParams:
 
     height_m: float = 1.75
     arm_span_m: float | None = None
-    approach_speed_m_s: float = 0.5
-    hesitation_s: float = 0.3
+    approach_speed_m_s: float = 0.55
+    hesitation_s: float = 0.53
     mid_reach_pause_s: float = 0.0
     standing_distance_m: float = 0.95
     lateral_offset_m: float = 0.0
@@ -135,16 +135,19 @@ class ReceiverParams:
 class ReceiverRanges:
     """Uniform ranges the factory draws varied receivers from (inclusive).
 
-    Speed and start follow the receivers of the demonstrations (``data/demos``, hand centre
-    from rest to the first transfer frame): they start reaching 0.33 s after the take begins
-    (median; 10-90 % 0-0.6 s) and cover 0.38 m at 0.38 m/s on average (0.27-0.62 m/s). A
-    reach is one smooth movement: the mid-reach pause (a two-step staircase) is drawn only
-    when a range for it is asked for."""
+    Start and speed are the 10-90 % spans of the receivers of the demonstrations
+    (``data/demos``, 28 handovers), measured by the estimator the likeness measures use
+    (``shared.learning.likeness.hand_speeds``: a hand moves once it exceeds 5 cm/s): they
+    start 0.57 s after the handover starts (median; 0.47-0.67 s, a minimum-jerk reach passes
+    5 cm/s about 0.04 s after it starts, hence the hesitation below), 0.3 s after the giver,
+    and cover their 0.38 m at 0.55 m/s from then to the transfer (0.42-0.70 m/s), peaking at
+    0.98 m/s (0.75-1.35). A reach is one smooth movement: the mid-reach pause (a two-step
+    staircase) is drawn only when a range for it is asked for."""
 
     height_m: tuple[float, float] = (1.55, 1.95)
     span_to_height: tuple[float, float] = (0.97, 1.05)
-    approach_speed_m_s: tuple[float, float] = (0.27, 0.62)
-    hesitation_s: tuple[float, float] = (0.0, 0.6)
+    approach_speed_m_s: tuple[float, float] = (0.42, 0.70)
+    hesitation_s: tuple[float, float] = (0.43, 0.63)
     mid_reach_pause_s: tuple[float, float] = (0.0, 0.0)
     standing_distance_m: tuple[float, float] = (0.85, 1.0)
     lateral_offset_m: tuple[float, float] = (-0.05, 0.05)

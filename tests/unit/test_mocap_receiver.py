@@ -204,3 +204,32 @@ def test_without_contact_reported_the_receiver_waits_for_arrival() -> None:
     phases, gaps = _attach_when_near(lambda gap_m: False)
     first = phases.index(Phase.TRANSFER)
     assert gaps[first] <= ReceiverParams().arrival_tolerance_m + 1e-9
+
+
+def test_varied_receivers_reach_like_the_datasets_receivers() -> None:
+    """Issue 9 item 7: the synthetic receivers start and peak like the people of data/demos,
+    by the estimator the human-likeness measures use (a hand moves above 5 cm/s)."""
+    from pathlib import Path
+
+    from shared.data import load_dataset
+    from shared.learning.likeness import HandoverTrack, hand_speeds, receiver_peak_speed_mps
+
+    def onset_s(track: HandoverTrack) -> float:
+        speeds = hand_speeds(track, receiver=True)
+        return float(speeds.time_s[np.argmax(np.maximum(speeds.left_mps, speeds.right_mps) > 0.05)] - track.time_s[0])
+
+    demos, _ = load_dataset(Path(__file__).resolve().parents[2] / "data" / "demos")
+    people = [HandoverTrack.from_demonstration(d) for d in demos]
+    synthetic = []
+    for params in varied_receiver_params(seed=3, count=24):
+        frames = run(ReactiveReceiver(params), 3.0, object_m=(0.45, 0.0, 1.0), release_after_s=None)
+        took = next(i for i, f in enumerate(frames) if f.phase is Phase.TRANSFER)
+        hands = np.array([[f.left, f.right] for f in frames])
+        still = np.tile([0.3, 0.0, 1.0], (len(frames), 1))
+        synthetic.append(HandoverTrack(np.arange(len(frames)) * DT_S, still, still, hands[:, 0], hands[:, 1],
+                                       transfer_index=took, release_index=took))
+    for measure, tolerance in ((receiver_peak_speed_mps, 0.2), (onset_s, 0.1)):
+        human = np.median([measure(t) for t in people])
+        robot_side = np.median([measure(t) for t in synthetic])
+        assert abs(robot_side - human) <= tolerance * (human if measure is receiver_peak_speed_mps else 1.0), (
+            measure.__name__, robot_side, human)
