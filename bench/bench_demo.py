@@ -22,7 +22,7 @@ from common import load_average, write_results
 
 REPO = Path(__file__).resolve().parents[1]
 HELD_OUT_PAIRS = ("P09_P10", "P11_P12")
-LIKENESS_KEYS = ("peak_speed_ratio", "reach_duration_ratio", "giver_share", "giver_share_human",
+LIKENESS_KEYS = ("peak_speed_ratio", "reach_duration_ratio", "giver_share", "giver_share_human", "receiver_peak_speed_ratio",
                  "transfer_height_error_m", "transfer_height_abs_error_m", "peak_speed_mps", "reach_duration_s")
 
 

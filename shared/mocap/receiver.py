@@ -37,6 +37,7 @@ from shared.mocap.receiver_params import GraspPoints, ReceiverParams
 from shared.mocap.source import MocapFrame, MocapSource, ObjectObservation, Phase
 
 MIN_MOTION_S = 0.4  # shortest reach/retreat; faster looks robotic
+MIN_CONTINUATION_S = 0.25  # shortest finish of a reach taken over under way (a replayed one)
 HAND_LEAD_S = 0.1  # at |handedness| = 1 the dominant hand starts this much earlier
 TRANSFER_HORIZON_S = 0.12  # how tightly the hands follow a held object
 DRAG_PROGRESS_RATIO = 0.5  # a hand closing less than this fraction of its move toward its grasp point drags the object
@@ -150,7 +151,20 @@ class ReactiveReceiver(MocapSource):
         grasp = grasp_points(self.params.grasp, scene)
         self._last_grasp = grasp
         goal = self._reach_goal(grasp)
-        self._plan(now_s, goal, self._reach_duration(goal))
+        self._plan(now_s, goal, self._continuing_duration(goal, velocities))
+
+    def _continuing_duration(self, goal: NDArray[np.float64], velocities: NDArray[np.float64]) -> float:
+        """The reach's duration, but along no axis longer than twice the time a hand's speed
+        toward its goal would cover the rest of that axis in: a minimum-jerk segment that
+        starts that fast and takes longer overshoots the goal (a replayed hand handed over
+        5 cm before an object's face went 3 cm into it). At least ``MIN_CONTINUATION_S``, so a
+        nearly finished axis does not hurry the others."""
+        duration_s = self._reach_duration(goal)
+        for hand, target, velocity in zip(self._hands, goal, velocities):
+            for gap_m, speed_mps in zip((target - hand.position).tolist(), velocity.tolist()):
+                if gap_m * speed_mps > 0:
+                    duration_s = min(duration_s, 2.0 * gap_m / speed_mps)
+        return max(duration_s, MIN_CONTINUATION_S)
 
     # -- phase logic -------------------------------------------------------------------------
 

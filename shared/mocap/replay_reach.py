@@ -3,8 +3,11 @@
 Replaying a demonstration's receiver against the robot measures the robot against a real
 person's reach, but a recording cannot grasp: its hands go where the human giver's object
 was, not where the robot's is. So the take plays until its hands come within
-``handoff_distance_m`` of their grasp points on the robot's object (or the take's own
-transfer begins, or it ends); from there a :class:`ReactiveReceiver` continues the same
+``handoff_distance_m`` of their grasp points on the robot's object, or ``FACE_HANDOFF_M`` of
+the plane where a palm would touch the object's near face (people take an object by its sides, a quarter of
+its depth in front of its centre, where the simulated object has its volume: replayed
+palms there pushed it, and the robot holding it, 4-5 cm back and up), or the take's own
+transfer begins, or it ends; from there a :class:`ReactiveReceiver` continues the same
 reach from the same positions and velocities and takes hold physically. Every handover
 replays the take from its start, aligned with ``event/handover_start``.
 
@@ -24,9 +27,14 @@ from shared.mocap.receiver_body import REST_HEIGHT_RATIO
 from shared.mocap.receiver_params import ReceiverParams
 from shared.mocap.replay import DemonstrationLike, DemonstrationReplay
 from shared.mocap.source import MocapFrame, MocapSource, ObjectObservation, Phase
+from shared.receiver_palm import PALM_HALF_LENGTH_M
 
 HANDOFF_DISTANCE_M = 0.05
 """Replayed hands this close to their grasp points hand over to the synthetic receiver."""
+FACE_HANDOFF_M = 0.1
+"""A replayed palm this far from touching the object's near face hands over too: far enough
+for the synthetic receiver to slow from the recorded speed (up to ~1 m/s) and stop at the
+face without going into it."""
 REST_BEHIND_SHOULDERS_M = 0.08
 """How far in front of the shoulder line the synthetic body rests its hands (receiver_body)."""
 
@@ -105,8 +113,11 @@ class ReplayThenReceiver(MocapSource):
             return False
         if frame.phase is Phase.TRANSFER:
             return True
-        gaps = np.linalg.norm(np.stack([frame.left, frame.right]) - grasp_points(self._params.grasp, scene), axis=1)
-        return float(gaps.max()) <= self._handoff_distance_m
+        hands = np.stack([frame.left, frame.right])
+        gaps = np.linalg.norm(hands - grasp_points(self._params.grasp, scene), axis=1)
+        touching_x_m = float(scene.position[0]) + scene.half_depth_m + PALM_HALF_LENGTH_M
+        nearest_x_m = float(hands[:, 0].min())
+        return float(gaps.max()) <= self._handoff_distance_m or nearest_x_m - touching_x_m <= FACE_HANDOFF_M
 
     def _hand_off(self, now_s: float, last: MocapFrame, frame: MocapFrame | None, scene: ObjectObservation) -> None:
         """The reactive receiver continues from the replayed hands (velocity from the last two frames)."""

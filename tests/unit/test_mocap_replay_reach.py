@@ -94,3 +94,23 @@ def test_between_handovers_the_person_waits_where_the_take_starts() -> None:
     assert source.handoffs == 1
     np.testing.assert_allclose(frames[-1], start)  # back to waiting at the take's start
     assert source.next_frame(t_s + 12.5, scene=released).phase is Phase.IDLE
+
+
+def test_recorded_hands_never_reach_into_the_robots_object() -> None:
+    """The take's receiver held its object by the sides, ahead of the centre; the robot's
+    object is deep enough that those hands would be inside it. The synthetic receiver takes
+    over before a palm reaches the near face, and its palms stop at that face."""
+    from shared.receiver_palm import PALM_HALF_LENGTH_M
+
+    take = _take()
+    i = int(np.flatnonzero(take.phase == 1)[0])
+    recorded = 0.5 * (take.receiver_left[i] + take.receiver_right[i])
+    centre = recorded - np.array([0.12, 0.0, 0.0])  # the recorded hands 12 cm ahead of it
+    scene = ObjectObservation(position=centre, half_width_m=0.21, half_depth_m=0.15)
+    face_m = centre[0] + 0.15 + PALM_HALF_LENGTH_M  # a palm centre nearer than this is in the object
+    source = _started(ReplayThenReceiver(take, receiver_like(take)))
+    hands, replaying = _run(source, scene, 3.0)
+    assert source.handoffs == 1
+    assert hands[:, [0, 3]].min() >= face_m - 0.005, hands[:, [0, 3]].min() - face_m
+    switch = replaying.index(False)
+    assert hands[switch - 1, [0, 3]].min() - face_m <= 0.1 + 0.02  # handed off on the way, close to it
