@@ -101,7 +101,7 @@ def _likeness(row: dict) -> str:
     return (f"peak speed ratio {like['peak_speed_ratio']:.2f} ({like['peak_speed_mps']:.2f} m/s), reach duration "
             f"ratio {like['reach_duration_ratio']:.2f}, giver share {like['giver_share']:.2f} (humans "
             f"{like['giver_share_human']:.2f}), transfer height {abs(height):.2f} m {'below' if height < 0 else 'above'} "
-            f"the human law")
+            f"the human law; the receivers' peak hand speed {like['receiver_peak_speed_ratio']:.2f}x the data's receivers'")
 
 
 def _handed_over(row: dict) -> str:
