@@ -233,6 +233,8 @@ def _print_table(summary: dict) -> None:
         print(f"\nlike a human giver: peak speed x{likeness['peak_speed_ratio']:.2f}, reach duration "
               f"x{likeness['reach_duration_ratio']:.2f}, giver share {likeness['giver_share']:.2f} "
               f"(human {likeness['giver_share_human']:.2f}), transfer height {likeness['transfer_height_error_m']:+.3f} m")
+        if likeness.get("receiver_peak_speed_ratio") is not None:
+            print(f"the receiver against the data's: peak hand speed x{likeness['receiver_peak_speed_ratio']:.2f}")
     replay = summary.get("replay")
     if replay and replay["path_rmse_m"] is not None:
         print(f"against {replay['demonstration']}'s giver: path RMSE {replay['path_rmse_m']:.3f} m "
