@@ -99,7 +99,8 @@ class HsmmPlanner(IntegratingPlanner):
                 meeting = [0.5 * (a + b) for a, b in zip(targets[:3], targets[3:])]
                 # in transfer the coupling owns the hands: both hold, the receiver's hands set the height
                 rise = (1.0 - float(phase[TRANSFER])) * self._meeting.z_velocity(centre, meeting, height_m)
-                v = v + np.array([0.0, 0.0, rise, 0.0, 0.0, rise])
+                v[2] += rise  # v is this step's own array (GMR's product or the coupling's)
+                v[5] += rise
         return self._clamp(v[:3]), self._clamp(v[3:]), phase
 
     def _coupling_targets(self, rl: NDArray[np.float64], rr: NDArray[np.float64],
