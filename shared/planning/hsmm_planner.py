@@ -93,7 +93,8 @@ class HsmmPlanner(IntegratingPlanner):
             plan = left.tolist() + right.tolist()
             if self.transfer_coupling_s is not None:
                 v = self._coupled(v, float(phase[TRANSFER]), targets, plan)
-            height_m = self.model.meeting_height_m(obs.receiver_height_m, obs.giver_height_m)
+            height_m = None if self._meeting is None else self.model.meeting_height_m(
+                obs.receiver_height_m, obs.giver_height_m)
             if self._meeting is not None and height_m is not None:
                 centre = [0.5 * (a + b) for a, b in zip(plan[:3], plan[3:])]
                 meeting = [0.5 * (a + b) for a, b in zip(targets[:3], targets[3:])]
