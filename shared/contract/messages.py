@@ -117,6 +117,12 @@ class ReceiverHands(Message):
         doc="floor point (x, y) under the receiver's shoulder line, when the source knows it [m]", default=None,
     )
 
+    @property
+    def person(self) -> tuple[float | None, tuple[float, ...] | None]:
+        """Who is reaching, as far as the source says: (stature, stand). Another value is
+        another person (the varied synthetic receivers change at a handover start)."""
+        return self.height_m, self.stand
+
 
 @dataclass(frozen=True, kw_only=True)
 class RobotState(Message):

@@ -52,9 +52,9 @@ def _this_persons_frames(frames: list[ReceiverHands]) -> int:
     stand) as the last one; 0 when it never changes (or the source knows neither)."""
     if not frames:
         return 0
-    person = (frames[-1].height_m, frames[-1].stand)
+    person = frames[-1].person
     first = len(frames) - 1
-    while first > 0 and (frames[first - 1].height_m, frames[first - 1].stand) == person:
+    while first > 0 and frames[first - 1].person == person:
         first -= 1
     return first
 

@@ -84,7 +84,7 @@ class PlanningStage(Stage):
             return None
         if not isinstance(message, ReceiverHands):
             return None
-        person = (message.height_m, message.stand)
+        person = message.person
         if self._person is not None and person != self._person:
             self.planner.reset(self.planner.limits)
             self.count("receiver_changed")
