@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import signal
 import subprocess
 import sys
@@ -21,12 +22,16 @@ from shared.contract import Event, RobotCommand, RobotState
 from tests.conftest import REPO
 
 
+_SLOW = re.compile(r"at ([0-9.]+)x real time for ([0-9.]+) s \(([0-9.]+) s after start\)")
+
+
 class FrankySim:
     """``python -m services.franka.simulator`` on the given loopback addresses."""
 
     def __init__(self, hosts: tuple[str, ...]) -> None:
         self.hosts = hosts
         self.process: subprocess.Popen | None = None
+        self.started_s = 0.0  # when it began serving (monotonic): its log's times count from here
         # Its stderr goes to a file, not a pipe: a pipe nobody reads fills and then blocks
         # the simulator's 1 kHz loop, and the file says afterwards when it ran slow
         # (it is deleted with this object).
@@ -52,11 +57,22 @@ class FrankySim:
             if time.monotonic() > deadline:
                 self.stop()
                 pytest.skip(f"franky-sim did not serve on {self.hosts} within {timeout_s} s")
+        self.started_s = time.monotonic()
 
     def said(self) -> str:
         """What franky-sim wrote to stderr so far (errors, stretches slower than real time)."""
         self.log.flush()
         return Path(self.log.name).read_text().strip()
+
+    def slowest_factor(self, since_s: float, until_s: float) -> float | None:
+        """The lowest real-time factor franky-sim reported for a second of wall clock that
+        overlaps [since_s, until_s] (monotonic), or None if it kept up (>= 0.9x) throughout.
+        On a loaded 2-core machine its Python 1 kHz loop falls behind the wall clock the
+        driver streams against, and no driver can track in wall-clock time then."""
+        factors = [float(factor) for factor, length, after in _SLOW.findall(self.said())
+                   if self.started_s + float(after) - float(length) < until_s
+                   and self.started_s + float(after) > since_s]
+        return min(factors, default=None)
 
     def stop(self) -> None:
         if self.process is not None and self.process.poll() is None:
