@@ -202,15 +202,29 @@ class Node:
         """The service loop's input: validated messages, oldest first, until the node stops.
 
         With ``until_s`` (a ``time.monotonic()`` deadline) it also ends at that time,
-        so a fixed-rate service can drain its inbox between ticks.
+        so a fixed-rate service can drain its inbox between ticks. What was queued by
+        the deadline is still yielded after it (at most an inbox's worth): a tick that
+        ran late would otherwise take in nothing, the inbox would fill, and the service
+        would act on inputs ever older (a simulator 0.27 s behind its commands).
         """
         while not self.stop.is_set():
             timeout_s = poll_s if until_s is None else until_s - time.monotonic()
             if timeout_s <= 0:
+                yield from self._queued()
                 return
             received = self.receive(timeout_s)
             if received is not None:
                 yield received.message
+
+    def _queued(self) -> Iterator[Message]:
+        """The messages in the inbox now, oldest first, without waiting for more."""
+        with self._inbox_ready:
+            waiting = len(self._inbox)
+        for _ in range(waiting):
+            received = self.receive(0.0)
+            if received is None:
+                return
+            yield received.message
 
     def receive(self, timeout_s: float) -> Received | None:
         """The oldest inbox entry, waiting at most ``timeout_s``; None on timeout or stop."""

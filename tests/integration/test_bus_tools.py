@@ -144,3 +144,23 @@ def test_a_full_inbox_drops_old_samples_but_keeps_events(cell):
     heights = [m.left[2] for m in kept if isinstance(m, ReceiverHands)]
     assert heights == pytest.approx([1 + i / 100 for i in range(43, 50)])
     assert counters["dropped_stale"] == 52 - 8
+
+
+def test_a_late_tick_still_takes_in_what_was_queued(cell):
+    """A fixed-rate loop whose tick ran past its deadline (``until_s`` already over) is
+    still handed what queued up meanwhile, oldest first, and not more: otherwise a
+    slow service's inbox fills and it acts on ever older inputs."""
+    config = BusConfig(cell=cell.cell, connect=(cell.endpoint,))
+    with Node("sink", config) as sink, Node("source", config) as source:
+        sink.subscribe(ReceiverHands)
+        frames = source.publisher(ReceiverHands)
+        time.sleep(0.5)
+        for i in range(5):
+            frames.put(ReceiverHands(left=[1, 0, 1 + i / 100], right=[1, 0.3, 1]))
+        time.sleep(0.5)  # the tick is late: all five are queued
+        late = [m.left[2] for m in sink.messages(until_s=time.monotonic() - 0.01)]
+        assert late == pytest.approx([1 + i / 100 for i in range(5)])
+        assert list(sink.messages(until_s=time.monotonic() - 0.01)) == []  # nothing waited for
+        frames.put(ReceiverHands(left=[1, 0, 2], right=[1, 0.3, 1]))
+        on_time = [m.left[2] for m in sink.messages(until_s=time.monotonic() + 0.5)]
+        assert on_time == pytest.approx([2.0])
