@@ -59,10 +59,20 @@ class Ticker:
 
     def __init__(self, period_s: float) -> None:
         self.period_s = period_s
-        self.next_s = time.monotonic()
+        self.next_s = self.started_s = time.monotonic()
+        self.ticks = 0
+
+    @property
+    def real_time_factor(self) -> float:
+        """Ticks run over the ticks the wall clock has had room for since the start: 1.0
+        when the loop keeps its rate, less when its work takes longer than a period (a
+        simulator then runs slower than real time)."""
+        elapsed_s = time.monotonic() - self.started_s
+        return 1.0 if elapsed_s <= 0 else self.ticks * self.period_s / elapsed_s
 
     def advance(self) -> bool:
         """Schedule the next tick; True when this one ran more than a period late."""
+        self.ticks += 1
         self.next_s += self.period_s
         if time.monotonic() - self.next_s > self.period_s:
             self.next_s = time.monotonic()

@@ -74,6 +74,7 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
         video = BackgroundVideo(simulator, args.video, fps=args.video_fps)
         figure = FigureTracker()
     ticks_per_frame = max(1, round(1.0 / (args.video_fps * period_s)))
+    ticks_per_second = max(1, round(1.0 / period_s))
     tick = 0
     with service_node("sim", tree) as node:
         node.subscribe(RobotCommand)
@@ -130,6 +131,8 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
                 monitor = start(index)
             if ticker.advance():
                 node.counters.add("overruns")
+            if tick % ticks_per_second == 0:  # simulated over wall-clock time, in thousandths
+                node.counters.set("real_time_permille", round(1000 * ticker.real_time_factor))
     if video is not None:
         video.close(timeout_s=VIDEO_CLOSE_S)
         LOG.info("wrote %d video frames to %s", video.frames, args.video)
