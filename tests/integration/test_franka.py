@@ -175,9 +175,10 @@ def test_out_of_range_commands_are_clipped_and_counted_and_the_hands_open_and_cl
                        and all(tr.states[-1][1].held_by_robot), 15.0, "the hands closing and holding")
 
 
-def test_a_franky_sim_restart_mid_stream_reconnects_and_never_sends_the_old_target(cell):
-    sim = FrankySim(("127.0.0.14", "127.0.0.15"))
-    sim.start()
+def test_a_franky_sim_restart_mid_stream_reconnects_and_never_sends_the_old_target(cell, arms):
+    # the module's franky-sim, restarted here: a second one beside it would halve the CPU
+    # each gets (an idle arm's 1 kHz loop still needs most of a core)
+    sim = arms
     try:
         _driver(cell, sim, *NO_TIMEOUT, "--set", "franka.reconnect_max_s=0.5")
         with Probe(cell.endpoint, cell.cell) as probe:
@@ -205,7 +206,8 @@ def test_a_franky_sim_restart_mid_stream_reconnects_and_never_sends_the_old_targ
                            "the arms reaching the fresh target")
             assert _within_bound(_speeds(probe, resume, time.monotonic()))
     finally:
-        sim.stop()
+        if sim.process is None:  # stopped by a failure above: the next tests need it serving
+            sim.start()
 
 
 def test_the_ik_tcp_is_the_tcp_the_robot_measures():
