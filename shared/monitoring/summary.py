@@ -15,6 +15,9 @@ from shared.monitoring.tracks import handover_tracks
 
 MM_PER_M = 1000.0
 MS_PER_S = 1000.0
+SIM_REAL_TIME_MIN = 0.9
+"""A simulator slower than this share of real time moves the arms that much slower in
+wall-clock time: the robot's pace is then the machine's as much as the controller's."""
 
 
 def _stats(values: list[float], scale: float, names: tuple[str, ...]) -> dict[str, float | None]:
@@ -60,9 +63,16 @@ def summarize(trace: Trace, *, requested: int, controller: str, recording: str |
         "recording": recording,
         "per_handover": ends,
         "per_service": dict(sorted(trace.stats.items())),
+        "sim_real_time_factor": _sim_real_time(trace.stats),
         "undecodable_messages": trace.undecodable,
         **_human_comparison(trace, requested, reference, replayed, replayed_offline_rmse_m),
     }
+
+
+def _sim_real_time(stats: dict[str, dict[str, int]]) -> float | None:
+    """The sim's simulated over wall-clock time (its ``real_time_permille``), None without a sim."""
+    permille = stats.get("sim", {}).get("real_time_permille")
+    return None if permille is None else permille / 1000
 
 
 def _human_comparison(trace: Trace, requested: int, reference: HumanReference | None,

@@ -10,6 +10,7 @@ import json
 
 import pytest
 
+from shared.monitoring.summary import SIM_REAL_TIME_MIN
 from tests.conftest import run_cli
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
@@ -45,7 +46,6 @@ def test_closed_loop_handovers_succeed_without_drops(tmp_path, controller, heigh
 # reach, docs/robot.md), so 1.95 m keeps the guard of before; against the old, slower
 # receivers it was 0.85-0.91. It scatters by about +-0.07 between runs.
 HUMAN_PACE = {1.55: 0.8, 1.95: 0.6}
-MIN_REAL_TIME = 0.9  # the simulator's pace (sim's real_time_permille) below which the robot's is not judged
 
 
 @pytest.mark.parametrize("height_m", sorted(HUMAN_PACE))
@@ -66,8 +66,8 @@ def test_hsmm_hands_over_at_a_human_givers_pace(tmp_path, height_m):
     # The pace is the robot's, in wall-clock time: a simulator slower than real time moves
     # the arms that much slower (measured: 0.65x real time on a saturated 2-core machine,
     # pace 0.62 at 1.55 m), and no controller can make up for the machine then.
-    real_time = summary["per_service"]["sim"]["real_time_permille"] / 1000
-    if likeness["peak_speed_ratio"] < HUMAN_PACE[height_m] and real_time < MIN_REAL_TIME:
+    real_time = summary["sim_real_time_factor"]
+    if likeness["peak_speed_ratio"] < HUMAN_PACE[height_m] and real_time < SIM_REAL_TIME_MIN:
         pytest.skip(f"the simulator ran at {real_time:.2f}x real time here, so the robot's pace "
                     f"({likeness['peak_speed_ratio']:.2f}) cannot be judged on this machine now")
     assert likeness["peak_speed_ratio"] >= HUMAN_PACE[height_m], (likeness, f"sim at {real_time:.2f}x real time")

@@ -35,6 +35,13 @@ def test_summary_counts_outcomes_and_converts_units():
     assert summary["latency_ms"]["p50"] == pytest.approx(25.0)
     assert summary["hand_speed_max_mps"] == {"max": pytest.approx(0.3), "mean": pytest.approx(0.2)}
     assert summary["per_service"] == {"ik": {"dropped_invalid": 2}}
+    assert summary["sim_real_time_factor"] is None  # no sim in this cell (a franka driver, say)
+
+
+def test_summary_says_how_much_of_real_time_the_sim_kept():
+    trace = Trace()
+    trace.stats["sim"] = {"overruns": 469, "real_time_permille": 654}
+    assert summarize(trace, requested=1, controller="hsmm", recording=None)["sim_real_time_factor"] == 0.654
 
 
 def test_summary_of_a_run_that_saw_nothing_has_nulls_not_zeros():

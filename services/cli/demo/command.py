@@ -223,6 +223,8 @@ def _progress(total: int):
 
 
 def _print_table(summary: dict) -> None:
+    from shared.monitoring.summary import SIM_REAL_TIME_MIN
+
     print(f"{'#':>3} {'object':<10} {'outcome':<10} {'duration [s]':>12} {'hold width err max [mm]':>24}"
           f" {'peak hand speed [m/s]':>22}")
     for row in summary["per_handover"]:
@@ -235,6 +237,10 @@ def _print_table(summary: dict) -> None:
               f"(human {likeness['giver_share_human']:.2f}), transfer height {likeness['transfer_height_error_m']:+.3f} m")
         if likeness.get("receiver_peak_speed_ratio") is not None:
             print(f"the receiver against the data's: peak hand speed x{likeness['receiver_peak_speed_ratio']:.2f}")
+        real_time = summary.get("sim_real_time_factor")
+        if real_time is not None and real_time < SIM_REAL_TIME_MIN:
+            print(f"the simulator ran at {real_time:.2f}x real time on this machine: the arms moved that much "
+                  f"slower than planned, so the pace above is the machine's as much as the controller's")
     replay = summary.get("replay")
     if replay and replay["path_rmse_m"] is not None:
         print(f"against {replay['demonstration']}'s giver: path RMSE {replay['path_rmse_m']:.3f} m "
