@@ -141,11 +141,15 @@ def test_demo_renders_a_video_on_request(tmp_path):
     result = run_cli("demo", "--handovers", "1", "--video", "--out", str(tmp_path), "--json", timeout_s=300)
     assert result.returncode == 0, result.stderr[-3000:]
     video = tmp_path / "handover.mp4"
-    assert json.loads(result.stdout)["video"] == str(video)
+    summary = json.loads(result.stdout)
+    assert summary["video"] == str(video)
+    # frames are taken on the sim's clock: a sim slower than real time (seen: 0.3x while it
+    # also renders) simulates a shorter handover against the wall-clock receiver
+    handover_s = summary["per_handover"][0]["duration_s"]
     import av
 
     with av.open(str(video)) as container:
         stream = container.streams.video[0]
         frames = sum(1 for _ in container.decode(stream))
         assert (stream.width, stream.height) == (640, 480) and float(stream.average_rate) >= 20
-        assert frames >= 20  # at least a second of the handover at 20 fps
+        assert frames >= 0.9 * 20 * handover_s > 5  # the whole handover, at 20 fps of simulated time

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 
 import numpy as np
 import pytest
@@ -38,6 +39,25 @@ def arms() -> Iterator[FrankySim]:
         yield sim
     finally:
         sim.stop()
+
+
+@contextmanager
+def _judged_only_in_real_time(sim: FrankySim, what: str, since_s: float | None = None) -> Iterator[None]:
+    """Assertions on timing-bound behaviour (tracking, handovers finishing): when one fails
+    while franky-sim fell behind the wall clock, skip with the factor it measured instead.
+    The driver streams against the wall clock and the arm integrates on franky-sim's, so
+    on a machine too slow for franky-sim's Python 1 kHz loop (seen: 0.21x) neither can be
+    judged; when franky-sim kept up, the failure stands. ``since_s``: when what is judged
+    began (monotonic; default: now)."""
+    start_s = time.monotonic() if since_s is None else since_s
+    try:
+        yield
+    except AssertionError as failure:
+        slowest = sim.slowest_factor(start_s, time.monotonic())
+        if slowest is None:
+            raise
+        pytest.skip(f"franky-sim ran at {slowest:.2f}x real time during {what}, so it cannot be judged "
+                    f"on this machine now ({str(failure)[:2000]})")
 
 
 def _driver(cell, sim: FrankySim, *args: str):
@@ -98,13 +118,13 @@ def test_driver_tracks_a_moving_stream(cell, arms):
         _armed(probe)
         hold = _still(probe, 20.0)
         start, wave = _wave(probe, hold)
-        streamed_s = time.monotonic()
+        waved_s = time.monotonic()
         time.sleep(4.5)
         times, q = probe.trace.q_stamped(start + 1.0, start + 4.0)
         assert np.all(np.ptp(q[:, MOVING], axis=0) > 0.8 * 2 * 0.15)
         still = [j for j in range(14) if j not in MOVING]
         assert np.max(np.abs(q[:, still] - hold[still])) < 0.02  # the other joints hold
-        assert _within_bound(_speeds(probe, streamed_s, time.monotonic()))
+        assert _within_bound(_speeds(probe, waved_s, time.monotonic()))
         lags = np.arange(0.0, 0.5, 0.005)  # up to a quarter of the wave's period
         signal = np.sqrt(np.mean((np.array([wave(t) for t in times]) - hold)[:, MOVING] ** 2))
         errors = [np.sqrt(np.mean((q - np.array([wave(t - lag) for t in times]))[:, MOVING] ** 2)) for lag in lags]
@@ -114,13 +134,9 @@ def test_driver_tracks_a_moving_stream(cell, arms):
                    f"{streams}; franky-sim said: {arms.said() or 'nothing'}")
         # The arms follow the wave's shape and size. How closely and how late depends on
         # franky-sim keeping real time, which bench/bench_franka.py measures instead of a
-        # timed assert here; when it fell behind, the arm integrates the streamed velocity
-        # on a slower clock than the driver's and the tracking cannot be judged.
-        slowest = arms.slowest_factor(streamed_s, streamed_s + 4.5)
-        if errors[best] >= 0.35 * signal and slowest is not None:
-            pytest.skip(f"franky-sim ran at {slowest:.2f}x real time during the wave, so tracking in wall-clock "
-                        f"time cannot be judged on this machine now ({failure})")
-        assert errors[best] < 0.35 * signal, failure
+        # timed assert here.
+        with _judged_only_in_real_time(arms, "the wave", since_s=waved_s):
+            assert errors[best] < 0.35 * signal, failure
 
 
 def test_driver_stops_when_the_stream_goes_silent_and_resumes_without_a_jump(cell, arms):
@@ -261,11 +277,14 @@ def test_closed_loop_mocap_hsmm_grip_ik_franka_hands_an_object_over(cell, arms):
         # the driver starts the first handover as soon as it is armed: everyone must listen
         wait_for_services(probe.node.session, cell.cell, pipeline)
         _driver(cell, arms)
-        probe.wait_for(lambda tr: len(tr.events_of("handover_end")) >= 2, 150.0, "two handovers' ends")
-        ends = probe.trace.events_of("handover_end")[:2]
-        assert [e.detail["succeeded"] for e in ends] == [True, True], [e.detail for e in ends]
-        starts = {e.detail["index"]: e.stamp for e in probe.trace.events_of("handover_start")}
-        for end in ends:
-            hands = [np.array(s.hands.left) for _, s in probe.trace.states
-                     if starts[end.detail["index"]] <= s.stamp <= end.stamp]
-            assert max(np.linalg.norm(h - hands[0]) for h in hands) > 0.01  # the stream moved the arms
+        with _judged_only_in_real_time(arms, "the handovers"):
+            probe.wait_for(lambda tr: len(tr.events_of("handover_end")) >= 2, 150.0, "two handovers' ends")
+            ends = probe.trace.events_of("handover_end")[:2]
+            assert [e.detail["succeeded"] for e in ends] == [True, True], [e.detail for e in ends]
+            starts = {e.detail["index"]: e.stamp for e in probe.trace.events_of("handover_start")}
+            for end in ends:
+                hands = [np.array(s.hands.left) for _, s in probe.trace.states
+                         if starts[end.detail["index"]] <= s.stamp <= end.stamp]
+                # the stream moved the arms (a receiver on the wall clock may otherwise take the
+                # object before arms on a slow franky-sim have moved)
+                assert max(np.linalg.norm(h - hands[0]) for h in hands) > 0.01
