@@ -12,9 +12,9 @@ to absolute deadlines (re-anchored when more than 50 ms late, counted), so simul
 time keeps up with the wall clock the driver streams against.
 
 Each arm runs in its own process: franky-sim steps in Python, and one arm's tick (its
-physics, protocol and joint controller) costs about half a millisecond here, so two
-arms in one loop need more than the 1 ms a tick has and the simulation falls behind
-the wall clock (0.35x real time under a streaming driver on this 2-core machine). The
+physics, protocol and joint controller) took 1.1 ms of CPU under a streaming client on
+a 2.0 GHz 2-core machine (0.8x real time on a core of its own), so two arms in one loop
+fall far behind the wall clock (0.35x there under the driver). The
 arms stand upright, each alone in its own scene: the cell's mount exists only in the
 driver's kinematics, so these tests exercise the joint stream, not gravity on the
 inverted mount.
@@ -103,7 +103,9 @@ def serve_arms(hosts: Sequence[str], stop: threading.Event, *, ready=lambda: Non
     while not stop.is_set():
         ended = [process.name for process in processes if not process.is_alive()]
         if ended or (not announced and time.monotonic() > deadline):
-            print(f"{', '.join(ended) or 'franky-sim'} did not serve: see above", file=sys.stderr, flush=True)
+            what = ("ended early" if announced else "did not start" if ended
+                    else f"did not serve within {_START_TIMEOUT_S:.0f} s")
+            print(f"{', '.join(ended) or 'franky-sim'} {what}: see above", file=sys.stderr, flush=True)
             status = 1
             break
         if not announced and all(up.is_set() for up in arms.values()):
