@@ -32,6 +32,7 @@ class FrankySim:
         self.hosts = hosts
         self.process: subprocess.Popen | None = None
         self.started_s = 0.0  # when it began serving (monotonic): its log's times count from here
+        self._log_start = 0  # where this start's lines begin in the log (a restart appends to it)
         # Its stderr goes to a file, not a pipe: a pipe nobody reads fills and then blocks
         # the simulator's 1 kHz loop, and the file says afterwards when it ran slow
         # (it is deleted with this object).
@@ -44,6 +45,8 @@ class FrankySim:
             import franky_sim  # noqa: F401
         except ImportError as error:
             pytest.skip(f"franky-sim or franky is not installed: {error}")
+        self.log.flush()
+        self._log_start = Path(self.log.name).stat().st_size
         self.process = subprocess.Popen(
             [sys.executable, "-m", "services.franka.simulator", "--hosts", ",".join(self.hosts)],
             cwd=REPO, stdout=subprocess.PIPE, stderr=self.log, text=True)
@@ -69,7 +72,11 @@ class FrankySim:
         overlaps [since_s, until_s] (monotonic), or None if it kept up (>= 0.9x) throughout.
         On a loaded 2-core machine its Python 1 kHz loop falls behind the wall clock the
         driver streams against, and no driver can track in wall-clock time then."""
-        factors = [float(factor) for factor, length, after in _SLOW.findall(self.said())
+        self.log.flush()
+        with open(self.log.name) as log:
+            log.seek(self._log_start)
+            since_start = log.read()
+        factors = [float(factor) for factor, length, after in _SLOW.findall(since_start)
                    if self.started_s + float(after) - float(length) < until_s
                    and self.started_s + float(after) > since_s]
         return min(factors, default=None)
