@@ -4,7 +4,7 @@ The runner is one more participant on the bus (service name ``study``): for each
 trial it starts an MCAP recording of the whole cell, publishes
 ``event/trial_request`` (shared/sim/trials.py) until the cell announces the trial's
 ``handover_start``, then waits for the matching ``handover_end``. It counts the
-``plan/hands`` of each controller while the trial runs, which shows whether the
+``plan/hands`` of each controller that answer the trial's frames, which shows whether the
 planned controller, and only it, steered the robot.
 """
 

@@ -36,7 +36,7 @@ class TrialRecord:
     started_at_s: float | None
     ended_at_s: float | None
     start_wait_s: float | None  # request to handover_start
-    plans_hsmm: int  # plan/hands messages per controller while the trial ran
+    plans_hsmm: int  # plan/hands per controller answering the trial's frames (origin >= start)
     plans_baseline: int
     recording: str
     recorded_messages: int

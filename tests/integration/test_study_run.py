@@ -13,15 +13,17 @@ import pytest
 
 from shared.contract import HandoverEnd, HandoverStart, HandsPlan, decode_for_key
 from shared.recording.mcap_log import read_samples
+from shared.stages.base import EVENT_INPUT
 from shared.study.plan import make_plan, write_plan
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
 OBJECT = "book"
 # Zenoh orders messages per key, not across keys: a mocap frame sent after the start
 # can reach a planner before the start does, and the planner that steered the previous
-# trial answers it. That happens within a couple of 50 Hz frames of the start.
+# trial answers it. How many frames that is depends on how busy the machine is (8 at
+# 120 Hz on 2 slow cores), so what is bounded is the time, and that such a plan was
+# computed before its planner saw the start: its ``inputs`` do not name this start.
 SWITCH_S = 0.25
-MAX_LATE_PLANS = 3
 
 
 def _wait_for(cell, names: list[str]) -> None:
@@ -67,17 +69,18 @@ def test_two_participants_run_recorded_with_the_planned_controllers(cell, tmp_pa
             assert float(row["duration_s"]) > 0 and float(row["start_wait_s"]) >= 0
             other = "baseline" if row["condition"] == "hsmm" else "hsmm"
             assert int(row[f"plans_{row['condition']}"]) > 10, row
-            # the other planner may answer a frame or two that reach it before the start does
-            assert int(row[f"plans_{other}"]) <= MAX_LATE_PLANS, row
-            _check_recording(row)
+            # what the runner counted for the other planner is among the recording's late plans
+            assert int(row[f"plans_{other}"]) <= _late_plans(row), row
     assert orders == {("hsmm", "baseline"), ("baseline", "hsmm")}  # the switch went both ways
 
 
-def _check_recording(row: dict) -> None:
-    """The trial's MCAP holds its start and end, and plans of its controller alone once
-    the switch has reached the planners (within SWITCH_S of the start)."""
+def _late_plans(row: dict) -> int:
+    """Check the trial's MCAP: it holds its start and end, and, once the start is out, plans
+    of its controller alone, but for the other planner's answers to frames that reached it
+    before the start did (within SWITCH_S of the start, and computed before that planner
+    restarted on it). Returns how many of those there were."""
     start = end = None
-    controllers = set()
+    own = 0
     late = []
     for sample in read_samples(row["recording"]):
         message = decode_for_key(sample.key, sample.data)
@@ -87,11 +90,14 @@ def _check_recording(row: dict) -> None:
         elif isinstance(message, HandoverEnd) and start is not None:
             end = message
         elif isinstance(message, HandsPlan) and start is not None and end is None and message.origin >= start.stamp:
-            if message.origin - start.stamp > SWITCH_S:
-                controllers.add(message.controller)
-            elif message.controller != row["condition"]:
-                late.append(message.origin - start.stamp)
+            if message.controller == row["condition"]:
+                own += 1
+            else:
+                late.append(message)
     assert start is not None and end is not None, row["recording"]
     assert end.detail.outcome == row["outcome"]
-    assert controllers == {row["condition"]}
-    assert len(late) <= MAX_LATE_PLANS, late
+    assert own > 10, row["recording"]
+    # a planner that has seen this start and still steers would be a real fault
+    assert all((plan.inputs or {}).get(EVENT_INPUT) != start.seq for plan in late), late
+    assert all(plan.origin - start.stamp <= SWITCH_S for plan in late), [p.origin - start.stamp for p in late]
+    return len(late)
