@@ -59,16 +59,20 @@ class HeadlessChromium:
     def __exit__(self, *exc_info: object) -> None:
         self.close()
 
-    def call(self, method: str, **params) -> dict:
-        """One DevTools command; waits for its reply (events in between are skipped)."""
+    def call(self, method: str, timeout_s: float = 60.0, **params) -> dict:
+        """One DevTools command; waits at most ``timeout_s`` for its reply (events in between
+        are skipped, and do not extend the wait: a page that keeps sending them while its
+        software-rendered frame never comes hung a CI run for ten minutes), else TimeoutError."""
         ident = next(self._ids)
         self._socket.send(json.dumps({"id": ident, "method": method, "params": params}))
-        while True:
-            reply = json.loads(self._socket.recv(timeout=60))
+        deadline = time.monotonic() + timeout_s
+        while (remaining_s := deadline - time.monotonic()) > 0:
+            reply = json.loads(self._socket.recv(timeout=remaining_s))
             if reply.get("id") == ident:
                 if "error" in reply:
                     raise RuntimeError(f"{method}: {reply['error']}")
                 return reply.get("result", {})
+        raise TimeoutError(f"{method}: no reply within {timeout_s} s")
 
     def open(self, url: str, timeout_s: float = 60.0) -> None:
         """Navigate and wait for the page's load event."""
@@ -80,8 +84,8 @@ class HeadlessChromium:
                 return
         raise RuntimeError(f"{url} did not load within {timeout_s} s")
 
-    def screenshot(self, path: Path) -> Path:
-        data = self.call("Page.captureScreenshot", format="png")["data"]
+    def screenshot(self, path: Path, timeout_s: float = 60.0) -> Path:
+        data = self.call("Page.captureScreenshot", timeout_s=timeout_s, format="png")["data"]
         Path(path).write_bytes(base64.b64decode(data))
         return Path(path)
 

@@ -53,10 +53,16 @@ def drawn_arms(browser: HeadlessChromium, path) -> np.ndarray:
     loaded machine takes seconds to load the page and the meshes, and the page fades the
     scene out while its WebSocket reconnects."""
     deadline = time.monotonic() + PAGE_LOAD_S
-    while (mask := arm_mask(browser.screenshot(path))).sum() < ARMS_DRAWN_PX:
-        assert time.monotonic() < deadline, f"no arms drawn after {PAGE_LOAD_S} s; last screenshot {path}"
+    while True:
+        remaining_s = deadline - time.monotonic()
+        assert remaining_s > 0, f"no arms drawn after {PAGE_LOAD_S} s; last screenshot {path}"
+        try:
+            mask = arm_mask(browser.screenshot(path, timeout_s=remaining_s))
+        except TimeoutError:
+            continue  # no frame came in time: the assertion above says so
+        if mask.sum() >= ARMS_DRAWN_PX:
+            return mask
         time.sleep(1.0)
-    return mask
 
 
 def arm_pixels_near(mask: np.ndarray, point: np.ndarray, radius_px: int = 45) -> int:
