@@ -14,26 +14,21 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 
-def quintic_to_rest(
-    position: NDArray[np.float64],
-    velocity: NDArray[np.float64],
-    acceleration: NDArray[np.float64],
-    goal: NDArray[np.float64],
-    duration_s: float,
-) -> NDArray[np.float64]:
-    """Coefficients c0..c5 (rows) of the quintic reaching ``goal`` with zero velocity and acceleration."""
+def quintic_to_rest(position: float, velocity: float, acceleration: float, goal: float,
+                    duration_s: float) -> tuple[float, float, float, float, float, float]:
+    """Coefficients c0..c5 of the quintic of one axis reaching ``goal`` with zero velocity
+    and acceleration after ``duration_s``."""
     t = duration_s
     delta = goal - position
     c3 = (20.0 * delta - 12.0 * velocity * t - 3.0 * acceleration * t**2) / (2.0 * t**3)
     c4 = (-30.0 * delta + 16.0 * velocity * t + 3.0 * acceleration * t**2) / (2.0 * t**4)
     c5 = (12.0 * delta - 6.0 * velocity * t - acceleration * t**2) / (2.0 * t**5)
-    return np.stack([position, velocity, acceleration / 2.0, c3, c4, c5])
+    return position, velocity, acceleration / 2.0, c3, c4, c5
 
 
-def evaluate_quintic(
-    coefficients: NDArray[np.float64], t_s: float
-) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-    """Position, velocity and acceleration of the quintic at ``t_s``."""
+def evaluate_quintic(coefficients: tuple[float, float, float, float, float, float],
+                     t_s: float) -> tuple[float, float, float]:
+    """Position, velocity and acceleration of one axis's quintic at ``t_s``."""
     c0, c1, c2, c3, c4, c5 = coefficients
     p = c0 + t_s * (c1 + t_s * (c2 + t_s * (c3 + t_s * (c4 + t_s * c5))))
     v = c1 + t_s * (2 * c2 + t_s * (3 * c3 + t_s * (4 * c4 + t_s * 5 * c5)))
@@ -46,6 +41,11 @@ class MinJerkTracker:
 
     ``min_horizon_s`` floors the planning horizon so that once a segment's time
     is up the point still follows its goal smoothly instead of snapping to it.
+
+    The quintics are solved per axis on plain floats: the same operations in the same
+    order as on (3,) arrays, so the same numbers, at a fraction of numpy's per-call cost
+    (the synthetic receiver steps two hands at the mocap rate, in a process that shares
+    two cores with the whole cell).
     """
 
     def __init__(self, position: ArrayLike, *, min_horizon_s: float = 0.12) -> None:
@@ -58,7 +58,10 @@ class MinJerkTracker:
         """Advance ``dt_s`` toward ``goal`` due ``remaining_s`` from now; returns the new position."""
         if dt_s <= 0.0:
             return self.position.copy()
-        horizon_s = max(remaining_s, self._min_horizon_s)
-        coefficients = quintic_to_rest(self.position, self.velocity, self.acceleration, goal, horizon_s)
-        self.position, self.velocity, self.acceleration = evaluate_quintic(coefficients, min(dt_s, horizon_s))
+        horizon_s = float(max(remaining_s, self._min_horizon_s))
+        t_s = min(float(dt_s), horizon_s)
+        axes = [evaluate_quintic(quintic_to_rest(p, v, a, g, horizon_s), t_s) for p, v, a, g in zip(
+            self.position.tolist(), self.velocity.tolist(), self.acceleration.tolist(), np.asarray(goal).tolist())]
+        position, velocity, acceleration = zip(*axes)
+        self.position, self.velocity, self.acceleration = np.array(position), np.array(velocity), np.array(acceleration)
         return self.position.copy()

@@ -127,9 +127,11 @@ class ReactiveReceiver(MocapSource):
         grasp = grasp_points(self.params.grasp, scene)
         dragging = self._dragging(grasp)
         gripping = dragging if scene.attached is None else scene.attached
-        self._transition(now_s, scene, grasp, self._reach_goal(grasp), gripping)
-        held = grasp if self._grip_offsets is None else scene.position + self._grip_offsets
-        goal = self._goal(self._reach_goal(held))
+        reach_goal = self._reach_goal(grasp)
+        self._transition(now_s, scene, grasp, reach_goal, gripping)
+        if self._grip_offsets is not None:  # holding: the goal is where the hands hold the object
+            reach_goal = self._reach_goal(scene.position + self._grip_offsets)
+        goal = self._goal(reach_goal)
         self._stretch_for_moving_goal(goal)
         for k, hand in enumerate(self._hands):
             target = goal[k] if now_s >= self._start_s[k] else self._hold[k]

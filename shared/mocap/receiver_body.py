@@ -61,6 +61,7 @@ class ReceiverBody:
         # Receiver faces -x: its left shoulder is on the -y side.
         self._shoulder_y_m = params.lateral_offset_m + np.array([-separation_m / 2.0, separation_m / 2.0])
         self._leans_rad = np.linspace(0.0, params.max_lean_rad, LEAN_STEPS)
+        self._upright_shoulders = self.shoulders(self._leans_rad[:1])[0]  # (2, 3)
         rest_x_m = self._x_m - 0.08
         rest_z_m = REST_HEIGHT_RATIO * height_m
         self.rest_left = np.array([rest_x_m, self._shoulder_y_m[0] - 0.02, rest_z_m])
@@ -79,8 +80,16 @@ class ReceiverBody:
         return out
 
     def solve(self, left: NDArray[np.float64], right: NDArray[np.float64]) -> ReachSolution:
-        """Least lean that puts both targets in reach, else the best lean and clamped targets."""
+        """Least lean that puts both targets in reach, else the best lean and clamped targets.
+
+        Upright first: most targets are in reach without a lean, and the (L, 2, 3) search
+        over every lean costs several times more (it runs twice per mocap frame)."""
         targets = np.stack([left, right])
+        upright = self._upright_shoulders
+        offsets = targets - upright
+        if np.max(np.linalg.norm(offsets, axis=-1)) - self.reach_m <= 0.0:
+            clamped = upright + offsets  # as the search's clamp at scale 1 rounds it, to the bit
+            return ReachSolution(left=clamped[0], right=clamped[1], lean_rad=float(self._leans_rad[0]), reachable=True)
         shoulders = self.shoulders(self._leans_rad)  # (L, 2, 3)
         excess_m = np.max(np.linalg.norm(targets[None] - shoulders, axis=-1), axis=-1) - self.reach_m
         feasible = np.flatnonzero(excess_m <= 0.0)
