@@ -1,7 +1,9 @@
 """Contact queries on MuJoCo's contact list, vectorised: they run every physics step.
 
 One pass answers "which of these geom groups is within d of the target geom" through a
-geom -> group lookup table (``np.isin`` per group would cost more than the physics).
+geom -> group lookup table (``np.isin`` per group would cost more than the physics). The
+pass runs over the contact list as plain Python values: a few dozen contacts cost less
+that way than the ten numpy calls of a vectorised pass (48 -> 30 us per step here).
 """
 
 from __future__ import annotations
@@ -16,11 +18,12 @@ class GeomGroups:
     """Groups of geoms (e.g. one hand each) watched for proximity to one target geom."""
 
     def __init__(self, ngeom: int, groups: Sequence[np.ndarray], target_geom: int) -> None:
-        self._group_of = np.full(ngeom, -1, dtype=int)
+        group_of = np.full(ngeom, -1, dtype=int)
         for group, geoms in enumerate(groups):
-            self._group_of[np.asarray(geoms, dtype=int)] = group
+            group_of[np.asarray(geoms, dtype=int)] = group
+        self._group_of: list[int] = group_of.tolist()
         self._n_groups = len(groups)
-        self._target = target_geom
+        self._target = int(target_geom)
 
     def near(self, data: mujoco.MjData, distance_m: float) -> np.ndarray:
         """bool (n_groups,): some geom of the group is within ``distance_m`` (negative = penetrating).
@@ -28,15 +31,15 @@ class GeomGroups:
         MuJoCo lists a pair once its distance is below the pair's margin + gap, so
         near-contacts are visible only up to the gap set on the target geom.
         """
-        found = np.zeros(self._n_groups, dtype=bool)
+        found = [False] * self._n_groups
         ncon = data.ncon
-        if ncon == 0:
-            return found
-        contact = data.contact
-        pairs = contact.geom[:ncon]
-        first_is_target = pairs[:, 0] == self._target
-        involved = (first_is_target | (pairs[:, 1] == self._target)) & (contact.dist[:ncon] <= distance_m)
-        partners = np.where(first_is_target, pairs[:, 1], pairs[:, 0])[involved]
-        groups = self._group_of[partners]
-        found[groups[groups >= 0]] = True
-        return found
+        if ncon:
+            contact = data.contact
+            target, group_of = self._target, self._group_of
+            for (first, second), dist in zip(contact.geom[:ncon].tolist(), contact.dist[:ncon].tolist()):
+                if dist > distance_m:
+                    continue
+                partner = second if first == target else first if second == target else -1
+                if partner >= 0 and group_of[partner] >= 0:
+                    found[group_of[partner]] = True
+        return np.array(found)
