@@ -185,7 +185,21 @@ def ik_step() -> str:
             f"| `bench/bench_ik.py` |")
 
 
-ROWS: list[Callable[[], str]] = [hsmm_step, grip_step, ik_step, demo_hsmm, demo_baseline, demo_replay, pipeline, pipeline_fast, cells, startup]
+def bus() -> str:
+    data = _load("bus")
+
+    def mode(name: str) -> str:
+        zenoh, node = data["median"][name]["zenoh"], data["median"][name]["node"]
+        return (f"{name}: a service's inbox to its loop {node['cpu_us_per_message']:.0f} µs, a plain Zenoh callback "
+                f"with msgpack {zenoh['cpu_us_per_message']:.0f} µs (ratio {data['ratio_cpu_node_over_zenoh'][name]:.2f}); "
+                f"stamp to loop {node['latency_p50_ms']:.2f} / {node['latency_p99_ms']:.2f} ms")
+
+    return (f"| receiving one message, {data['rate_hz']:g} Hz through a loopback router, CPU per message (median of "
+            f"{data['repeat']} runs each) | {'; '.join(mode(name) for name in data['median'])}; load average "
+            f"{_loads(data['load_average']['before'][:1], data['load_average']['after'][:1])} | `bench/bench_bus.py` |")
+
+
+ROWS: list[Callable[[], str]] = [bus, hsmm_step, grip_step, ik_step, demo_hsmm, demo_baseline, demo_replay, pipeline, pipeline_fast, cells, startup]
 
 
 def _first_cell(row: str) -> str:

@@ -1,0 +1,168 @@
+"""Receiving on the bus: CPU and latency per message of a service's inbox, beside Zenoh's own cost.
+
+Every pipeline service takes its inputs the same way: a Zenoh callback decodes and
+validates each sample into the node's inbox, and the service loop takes it from there
+(``shared.bus.node``). On 2 cores shared by eight processes that hand-off is paid about
+fifteen times per mocap frame, so its CPU is the cell's as much as any stage's.
+
+A source (this process, a ``Node`` publisher) sends ``mocap/receiver`` at ``--rate`` Hz
+through a loopback router; a receiver process takes every message, as one of:
+- ``zenoh``: a plain subscriber callback that unpacks the msgpack map and reads its stamp
+  (the floor: what Zenoh and msgpack cost, as the relays of ``relay_chain.py``);
+- ``node``: a ``Node`` subscription whose service loop takes each validated message from
+  the inbox (``node.messages()``), as every service does.
+each in both of the services' Zenoh modes (``MODES``: peer, the default, and client; the
+source and the receiver both in it, through the same router). The cases alternate,
+``--repeat`` runs each, in one run of this script. Per run: the receiver's CPU time (all
+its threads) over the window per message, and the latency from the message's stamp to
+the moment the callback (zenoh) or the service loop (node) has it. Everything else is the
+project's bus configuration (``config/handover.yaml``: inbox, stale age).
+Writes bench/results/bus.json. Usage: python bench/bench_bus.py [--rate 240] [--seconds 8] [--repeat 3]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+import msgpack
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from shared.bus import BusConfig, Node, open_client_session  # noqa: E402
+from shared.config import load_config  # noqa: E402
+from shared.contract import ReceiverHands, topic_key  # noqa: E402
+from services.cli.demo.cell import LocalCell  # noqa: E402
+from common import load_average, write_results  # noqa: E402
+
+VARIANTS = ("zenoh", "node")
+MODES = {"peer": "zenoh/service-peer.json5", "client": "zenoh/service.json5"}
+CELL = "busbench"
+WARMUP_MESSAGES = 100  # the receiver's window opens after these (sessions and routes settled)
+
+
+def bus_config(endpoint: str, mode: str) -> BusConfig:
+    """The services' own bus settings in Zenoh mode ``mode``, on the bench's router and cell."""
+    tree = load_config()
+    tree["bus"] = {**(tree.get("bus") or {}), "connect": [endpoint], "cell": CELL, "zenoh_config": MODES[mode]}
+    return BusConfig.from_tree(tree)
+
+
+def receive(variant: str, mode: str, endpoint: str, seconds: float) -> dict[str, float]:
+    """Receiver process: take messages for ``seconds`` after the warm-up; CPU and latency."""
+    config = bus_config(endpoint, mode)
+    latencies: list[float] = []
+    window = {"count": 0}
+    done = threading.Event()
+
+    def took(stamp: float) -> None:
+        window["count"] += 1
+        if window["count"] == WARMUP_MESSAGES:
+            window.update(cpu0=time.process_time(), wall0=time.monotonic())
+        elif window["count"] > WARMUP_MESSAGES:
+            latencies.append(time.time() - stamp)
+            if time.monotonic() - window["wall0"] >= seconds:
+                window.update(cpu1=time.process_time(), wall1=time.monotonic())
+                done.set()
+
+    if variant == "zenoh":
+        session = open_client_session(config)
+        subscriber = session.declare_subscriber(
+            topic_key(CELL, ReceiverHands), lambda sample: None if done.is_set() else took(msgpack.unpackb(sample.payload.to_bytes())["stamp"]))
+        print("ready", flush=True)
+        done.wait()
+        subscriber.undeclare()
+        session.close()
+    else:
+        with Node("probe", config) as node:
+            node.subscribe(ReceiverHands)
+            print("ready", flush=True)
+            for message in node.messages():
+                took(message.stamp)
+                if done.is_set():
+                    break
+    measured = window["count"] - WARMUP_MESSAGES
+    lat_ms = np.asarray(latencies) * 1e3
+    return {"messages": measured,
+            "cpu_us_per_message": round(1e6 * (window["cpu1"] - window["cpu0"]) / measured, 1),
+            "cpu_percent": round(100 * (window["cpu1"] - window["cpu0"]) / (window["wall1"] - window["wall0"]), 1),
+            "latency_ms": {"p50": round(float(np.percentile(lat_ms, 50)), 3),
+                           "p99": round(float(np.percentile(lat_ms, 99)), 3)}}
+
+
+def one_run(variant: str, mode: str, endpoint: str, rate_hz: float, seconds: float) -> dict[str, float]:
+    """Start a receiver, feed it until it reports, return its report."""
+    receiver = subprocess.Popen(
+        [sys.executable, __file__, "--role", variant, "--mode", mode, "--endpoint", endpoint, "--seconds", str(seconds)],
+        stdout=subprocess.PIPE, text=True, cwd=ROOT)
+    assert receiver.stdout is not None
+    if receiver.stdout.readline().strip() != "ready":
+        raise RuntimeError(f"{variant} receiver did not start (exit {receiver.wait()})")
+    with Node("source", bus_config(endpoint, mode)) as source:
+        publisher = source.publisher(ReceiverHands)
+        time.sleep(0.5)  # the receiver's subscription reaches the router
+        period_s, next_s = 1.0 / rate_hz, time.monotonic()
+        while receiver.poll() is None:
+            publisher.put(ReceiverHands(left=[0.9, -0.15, 1.0], right=[0.9, 0.15, 1.0]))
+            next_s += period_s
+            time.sleep(max(0.0, next_s - time.monotonic()))
+    report = json.loads(receiver.stdout.read())
+    if receiver.returncode != 0:
+        raise RuntimeError(f"{variant} receiver failed (exit {receiver.returncode})")
+    return report
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--rate", type=float, default=240.0, help="messages per second")
+    parser.add_argument("--seconds", type=float, default=8.0, help="measured window of each run")
+    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--role", choices=VARIANTS, help=argparse.SUPPRESS)
+    parser.add_argument("--mode", choices=MODES, help=argparse.SUPPRESS)
+    parser.add_argument("--endpoint", help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.role is not None:
+        print(json.dumps(receive(args.role, args.mode, args.endpoint, args.seconds)))
+        return
+    load_before = load_average()
+    cases = [(mode, variant) for mode in MODES for variant in VARIANTS]
+    runs: dict[str, dict[str, list[dict]]] = {mode: {variant: [] for variant in VARIANTS} for mode in MODES}
+    with tempfile.TemporaryDirectory() as tmp:
+        cell = LocalCell(log_dir=Path(tmp), cell=CELL)
+        cell.start_router()
+        try:
+            for _ in range(args.repeat):
+                for mode, variant in cases:
+                    runs[mode][variant].append(one_run(variant, mode, cell.endpoint, args.rate, args.seconds))
+                    print(mode, variant, runs[mode][variant][-1], flush=True)
+        finally:
+            cell.stop()
+    medians = {mode: {variant: {"cpu_us_per_message": float(np.median([r["cpu_us_per_message"] for r in rows])),
+                                "latency_p50_ms": float(np.median([r["latency_ms"]["p50"] for r in rows])),
+                                "latency_p99_ms": float(np.median([r["latency_ms"]["p99"] for r in rows]))}
+                      for variant, rows in by_variant.items()}
+               for mode, by_variant in runs.items()}
+    results = {
+        "rate_hz": args.rate, "seconds": args.seconds, "repeat": args.repeat, "modes": MODES,
+        "default_mode_config": load_config()["bus"]["zenoh_config"],
+        "load_average": {"before": load_before, "after": load_average()},
+        "runs": runs, "median": medians,
+        "ratio_cpu_node_over_zenoh": {mode: round(m["node"]["cpu_us_per_message"] / m["zenoh"]["cpu_us_per_message"], 2)
+                                      for mode, m in medians.items()},
+        "ratio_cpu_node_peer_over_client": round(medians["peer"]["node"]["cpu_us_per_message"]
+                                                 / medians["client"]["node"]["cpu_us_per_message"], 2),
+    }
+    write_results("bus", results)
+    print(json.dumps(results, indent=2))
+
+
+if __name__ == "__main__":
+    main()
