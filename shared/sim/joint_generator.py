@@ -133,10 +133,12 @@ class JointGenerator:
         self._braking = np.zeros(q0.size, dtype=bool)  # joints stopping for a limit
         self._braking_at = np.zeros_like(q0)
         self._at_rest = np.zeros_like(q0)
-        self._no_joints = self._braking.tobytes()
+        self._no_joints = (False,) * q0.size  # no joint at a limit or braking, as the frame key says it
+        self._stream_velocity_cap = STREAM_VELOCITY_SHARE * self._max_velocity
         # the farthest any joint may travel before it can stop, at full speed and acceleration
-        stop_room = _stopping_distance(self._max_velocity, self._max_acceleration, self._max_acceleration,
-                                       self._max_jerk) + self._max_velocity * cycle_s
+        stop_room = np.array([_stopping_distance(v, a, a, j) for v, a, j in zip(
+            self._max_velocity.tolist(), self._max_acceleration.tolist(), self._max_jerk.tolist())]
+        ) + self._max_velocity * cycle_s
         self._middle = 0.5 * (self._lower + self._upper)
         self._free_half_range = 0.5 * (self._upper - self._lower) - stop_room
 
@@ -175,7 +177,7 @@ class JointGenerator:
         self._history = [*self._history[-2:], (q, slot, now_s)]
         rates = [(b[0] - a[0]) / ((b[1] - a[1]) * period_s) for a, b in zip(self._history, self._history[1:])]
         velocity = rates[-1]
-        if np.all(np.abs(velocity) <= STREAM_VELOCITY_SHARE * self._max_velocity):
+        if np.all(np.abs(velocity) <= self._stream_velocity_cap):
             self._stream_velocity = velocity
             acceleration = (rates[-1] - rates[0]) / period_s
             steady = len(rates) == 2 and slot - self._history[0][1] == 2 and bool(
@@ -249,7 +251,7 @@ class JointGenerator:
         if fresh:
             a = self._stream_acceleration
             velocity = self._stream_velocity + a * age_s
-            if np.any(np.abs(velocity) > STREAM_VELOCITY_SHARE * self._max_velocity):
+            if np.any(np.abs(velocity) > self._stream_velocity_cap):
                 a = self._at_rest  # it would speed past the limit: on at the stream's velocity
                 velocity = self._stream_velocity
             position = self._command + self._stream_velocity * age_s + 0.5 * a * age_s**2
@@ -260,25 +262,45 @@ class JointGenerator:
             position, velocity = self._command, self._at_rest
         if not self._braking.any() and self._clear_of_limits(position) and self._clear_of_limits(self._sample.position_rad):
             return (self._commands, rule, self._no_joints, self._no_joints), position, velocity  # the usual case
-        position = np.clip(position, self._lower, self._upper)
-        at_limit = (position == self._upper) | (position == self._lower)
-        # A joint heading for a limit it could not stop at by next cycle brakes for it from
-        # now until the next command: Ruckig does not plan around position limits, and a
-        # stream clamped at a limit would stop dead there.
+        return self._guarded_at_limits(rule, position, velocity)
+
+    def _guarded_at_limits(self, rule: object, position: np.ndarray,
+                           velocity: np.ndarray) -> tuple[tuple[object, ...], np.ndarray, np.ndarray]:
+        """The target held within the joint limits, and braking for a limit the arm could not
+        otherwise stop at: a joint heading for a limit it could not stop at by next cycle
+        brakes for it from now until the next command (Ruckig does not plan around position
+        limits, and a stream clamped at a limit would stop dead there).
+
+        Per joint on plain floats: it runs every cycle while any joint is within its
+        full-speed stopping distance of a limit (a held object's posture can keep one there),
+        where some 35 numpy calls on 14-vectors cost about as much as the physics step. The
+        same operations as on the arrays, so the same numbers."""
         current = self._sample
-        upward = current.velocity_rad_s > 0
-        limit = np.where(upward, self._upper, self._lower)
-        speed = np.abs(current.velocity_rad_s)
-        stopping = _stopping_distance(speed, np.where(upward, 1.0, -1.0) * current.acceleration_rad_s2,
-                                      self._max_acceleration, self._max_jerk)
-        newly = ~self._braking & (stopping + speed * self._cycle_s >= np.abs(limit - current.position_rad))
-        self._braking_at = np.where(newly, limit, self._braking_at)
-        self._braking |= newly
-        position = np.where(self._braking, self._braking_at, position)
-        velocity = np.where(self._braking | at_limit, 0.0, velocity)
-        self._target_acceleration = np.where(self._braking | at_limit, 0.0, self._target_acceleration)
-        frame = (self._commands, rule, at_limit.tobytes(), self._braking.tobytes())
-        return frame, position, velocity
+        positions, velocities = position.tolist(), velocity.tolist()
+        accelerations = self._target_acceleration.tolist()
+        braking, braking_at = self._braking.tolist(), self._braking_at.tolist()
+        at_limit = [False] * len(positions)
+        for j, (lower, upper, q, qd, qdd, max_acceleration, max_jerk) in enumerate(zip(
+                self._lower.tolist(), self._upper.tolist(), current.position_rad.tolist(),
+                current.velocity_rad_s.tolist(), current.acceleration_rad_s2.tolist(),
+                self._max_acceleration.tolist(), self._max_jerk.tolist())):
+            p = positions[j]
+            p = p if p > lower else lower  # np.clip's order and ties
+            p = p if p < upper else upper
+            at_limit[j] = p == upper or p == lower
+            upward = qd > 0
+            limit = upper if upward else lower
+            speed = abs(qd)
+            stopping = _stopping_distance(speed, (1.0 if upward else -1.0) * qdd, max_acceleration, max_jerk)
+            if not braking[j] and stopping + speed * self._cycle_s >= abs(limit - q):
+                braking[j], braking_at[j] = True, limit
+            positions[j] = braking_at[j] if braking[j] else p
+            if braking[j] or at_limit[j]:
+                velocities[j] = accelerations[j] = 0.0
+        self._braking, self._braking_at = np.array(braking), np.array(braking_at)
+        self._target_acceleration = np.array(accelerations)
+        frame = (self._commands, rule, tuple(at_limit), tuple(braking))
+        return frame, np.array(positions), np.array(velocities)
 
     def _clear_of_limits(self, position: np.ndarray) -> bool:
         """Every joint further from both its limits than it could need to stop."""
@@ -317,16 +339,15 @@ def _plan(ruckig: Ruckig, inp: InputParameter, out: OutputParameter, cycle_s: fl
     raise SolverError(f"joint generator: Ruckig found no trajectory: {failure}")
 
 
-def _stopping_distance(speed: np.ndarray, acceleration: np.ndarray, max_acceleration: np.ndarray,
-                       max_jerk: np.ndarray) -> np.ndarray:
+def _stopping_distance(speed: float, acceleration: float, max_acceleration: float, max_jerk: float) -> float:
     """An upper bound on how far a joint at ``speed`` with ``acceleration`` (both along its
     motion) travels before it can be at rest: first the acceleration is ramped to zero
     (gaining a^2 / 2j), then a jerk-limited stop from v covers v^2 / 2a + v a / 2j."""
-    rising = np.maximum(acceleration, 0.0)
+    rising = acceleration if acceleration > 0.0 else 0.0
     ramp_s = rising / max_jerk
     speed_then = speed + rising * ramp_s / 2
-    ramp_m = speed * ramp_s + rising * ramp_s**2 / 2
-    return ramp_m + speed_then**2 / (2 * max_acceleration) + speed_then * max_acceleration / (2 * max_jerk)
+    ramp_m = speed * ramp_s + rising * (ramp_s * ramp_s) / 2  # squares as numpy's (x * x, not pow)
+    return ramp_m + (speed_then * speed_then) / (2 * max_acceleration) + speed_then * max_acceleration / (2 * max_jerk)
 
 
 def _common_direction(*vectors: np.ndarray) -> np.ndarray | None:
