@@ -83,7 +83,7 @@ class ReceiverBody:
         """Least lean that puts both targets in reach, else the best lean and clamped targets.
 
         Upright first: most targets are in reach without a lean, and the (L, 2, 3) search
-        over every lean costs several times more (it runs twice per mocap frame)."""
+        over every lean costs several times more (it runs once or twice per mocap frame)."""
         targets = np.stack([left, right])
         upright = self._upright_shoulders
         offsets = targets - upright

@@ -1,4 +1,4 @@
-"""Contact queries on MuJoCo's contact list, vectorised: they run every physics step.
+"""Contact queries on MuJoCo's contact list: they run every physics step.
 
 One pass answers "which of these geom groups is within d of the target geom" through a
 geom -> group lookup table (``np.isin`` per group would cost more than the physics). The
