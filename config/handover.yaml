@@ -101,6 +101,7 @@ mocap:                   # where the receiver's hands come from
   seed: 0
   receiver_height_m: null   # fix the synthetic receiver's height [m]
   demo: null             # dataset CSV take for source=replay
+  clock: null            # sim: a frame per robot/state at its simulated time; wall: by the wall clock; null: sim but for natnet
   natnet:                # live OptiTrack (docs/mocap.md)
     server_address: 127.0.0.1
     local_address: 0.0.0.0

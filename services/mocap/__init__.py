@@ -1,6 +1,9 @@
 """mocap: the receiver's hands onto the bus, from a synthetic person, a replay or OptiTrack.
 
-Publishes ``mocap/receiver`` at the control rate. The synthetic reactive
+Publishes ``mocap/receiver``: by default (``mocap.clock``) one frame per ``robot/state``,
+at the state's simulated time, so the simulated person keeps the simulated robot's pace
+however fast the machine runs the physics (``shared.mocap.clock``); with ``--clock wall``
+(always with OptiTrack) at the control rate by the wall clock. The synthetic reactive
 receiver sees the object through ``robot/state`` (it reaches for the object
 where it is and lets the robot's release end its hold); with ``varied`` it is a
 new, seeded person at every ``event/handover_start``. Stale or missing frames
@@ -34,7 +37,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--demo", default=None, metavar="FILE", help="dataset CSV take to replay")
     parser.add_argument("--receiver-demo", default=None, metavar="FILE",
                         help="replay this take's receiver reach each handover, then a synthetic receiver takes hold")
-    parser.add_argument("--natnet-server", default=None, metavar="ADDR", help="Motive host")
+    parser.add_argument("--natnet-server", default=None, metavar="ADDR", help="Motive host (implies --clock wall)")
+    parser.add_argument("--clock", choices=("sim", "wall"), default=None,
+                        help="sim: a frame per robot/state at its simulated time (default, but for natnet); "
+                             "wall: at the control rate by the wall clock")
 
 
 def _config(tree: dict[str, Any], args: argparse.Namespace):
@@ -47,11 +53,12 @@ def _config(tree: dict[str, Any], args: argparse.Namespace):
         "receiver_height_m": args.receiver_height,
         "seed": args.seed,
         "demo": args.receiver_demo or args.demo,
+        "clock": args.clock,
     }
     config = dataclasses.replace(config, **{k: v for k, v in flags.items() if v is not None})
     if args.natnet_server:
         natnet = dataclasses.replace(config.natnet, server_address=args.natnet_server)
-        config = dataclasses.replace(config, source="natnet", natnet=natnet)
+        config = dataclasses.replace(config, source="natnet", natnet=natnet, clock=args.clock or "wall")
     return config
 
 
@@ -60,6 +67,7 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
     from shared.config import section
     from shared.contract import ReceiverHands
     from shared.episode import EpisodeGate
+    from shared.mocap.clock import RobotClock
     from shared.runtime import ControlConfig, Ticker, service_node
 
     config = _config(tree, args)
@@ -68,43 +76,54 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
     start: HandoverStart | None = None
     observation: ObjectObservation | None = None
     gate = EpisodeGate()
+    robot_clock = RobotClock() if config.on_robot_clock else None
     with service_node("mocap", tree) as node:
         node.subscribe(RobotState)
         node.subscribe(HandoverStart)
         publish = node.publisher(ReceiverHands)
+
+        def emit(now_s: float) -> None:
+            """Step the source to ``now_s`` and publish its frame (or count why there is none)."""
+            frame = source.next_frame(now_s, scene=observation)
+            if frame is None or frame.stale:
+                node.counters.add("stale_frames" if frame is not None else "no_frame")
+            else:
+                stance = source.stance()
+                publish.put(ReceiverHands(
+                    left=frame.left.tolist(),
+                    right=frame.right.tolist(),
+                    object=None if frame.object is None else frame.object.tolist(),
+                    phase=None if frame.phase is None else str(frame.phase),
+                    height_m=frame.height_m if frame.height_m is not None else config.receiver_height_m,
+                    stand=None if stance is None else [stance.standing_x_m, stance.lateral_y_m],
+                ))
+            for name, value in source.counts().items():
+                node.counters.set(name, value)
+
         ticker = Ticker(period_s)
         try:
             while not node.stop.is_set():
-                for message in gate.screen(node.messages(until_s=ticker.next_s), node.counters):
+                # on the robot's clock the inputs never end early: each state is the next tick
+                until_s = None if robot_clock is not None else ticker.next_s
+                for message in gate.screen(node.messages(until_s=until_s), node.counters):
                     match message:
                         case HandoverStart() as announced:
                             start = announced
                             source.on_handover_start(announced)
                         case RobotState() as state:
-                            observation = _observe(state, start)
-                frame = source.next_frame(time.monotonic(), scene=observation)
-                if frame is None or frame.stale:
-                    node.counters.add("stale_frames" if frame is not None else "no_frame")
-                else:
-                    stance = source.stance()
-                    publish.put(ReceiverHands(
-                        left=frame.left.tolist(),
-                        right=frame.right.tolist(),
-                        object=None if frame.object is None else frame.object.tolist(),
-                        phase=None if frame.phase is None else str(frame.phase),
-                        height_m=frame.height_m if frame.height_m is not None else config.receiver_height_m,
-                        stand=None if stance is None else [stance.standing_x_m, stance.lateral_y_m],
-                    ))
-                for name, value in source.counts().items():
-                    node.counters.set(name, value)
-                if ticker.advance():
-                    node.counters.add("overruns")
+                            observation = observe_object(state, start)
+                            if robot_clock is not None:
+                                emit(robot_clock.time_of(state))
+                if robot_clock is None:
+                    emit(time.monotonic())
+                    if ticker.advance():
+                        node.counters.add("overruns")
         finally:
             source.close()
     return 0
 
 
-def _observe(state: RobotState, start: HandoverStart | None) -> ObjectObservation:
+def observe_object(state: RobotState, start: HandoverStart | None) -> ObjectObservation:
     """What the synthetic receiver sees of the object: where it is, its size, who holds it.
 
     Sizes come from the simulator's ``event/handover_start``; before the first one

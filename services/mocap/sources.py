@@ -21,6 +21,7 @@ from shared.mocap import (
 from shared.mocap.replay_reach import ReplayThenReceiver, receiver_like
 
 SOURCES = ("synthetic", "replay", "replay-reach", "natnet")
+CLOCKS = ("sim", "wall")
 
 
 @dataclass(frozen=True)
@@ -34,6 +35,11 @@ class MocapConfig:
         the robot's object, then a synthetic receiver built like it takes hold
         (``shared.mocap.replay_reach``).
     natnet: a live OptiTrack Motive server (see docs/mocap.md for rigid body names).
+
+    ``clock``: ``sim`` steps the source once per ``robot/state``, at the state's simulated
+    time (``shared.mocap.clock``), so a simulator behind real time slows the person alike;
+    ``wall`` steps it at the control rate by the wall clock. None: ``sim``, except for a live
+    person (natnet), who moves in wall-clock time whatever the simulator does.
     """
 
     source: str = "synthetic"
@@ -41,6 +47,7 @@ class MocapConfig:
     seed: int = 0
     receiver_height_m: float | None = None
     demo: str | None = None
+    clock: str | None = None
     natnet: NatNetClientConfig = field(default_factory=NatNetClientConfig)
 
     def __post_init__(self) -> None:
@@ -48,6 +55,15 @@ class MocapConfig:
             raise ConfigError(f"mocap.source={self.source!r}; valid: {', '.join(SOURCES)}")
         if self.source in ("replay", "replay-reach") and not self.demo:
             raise ConfigError(f"mocap.source={self.source} needs a demonstration file (--demo FILE)")
+        if self.clock not in (None, *CLOCKS):
+            raise ConfigError(f"mocap.clock={self.clock!r}; valid: {', '.join(CLOCKS)} (or null: sim unless natnet)")
+        if self.clock == "sim" and self.source == "natnet":
+            raise ConfigError("mocap.clock=sim with natnet: a live person moves in wall-clock time; use mocap.clock: wall")
+
+    @property
+    def on_robot_clock(self) -> bool:
+        """Whether frames follow the robot's states (``clock`` sim) rather than the wall clock."""
+        return self.clock == "sim" or (self.clock is None and self.source != "natnet")
 
 
 def receiver_params(config: MocapConfig, index: int) -> ReceiverParams:

@@ -117,7 +117,7 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
                         if (problem := trials.request(detail)) is not None:
                             node.report_invalid("trial_request", problem)
             state = simulator.step(period_s)
-            publish_state.put(state_message(state))
+            publish_state.put(state_message(state, sim_time_s=(tick + 1) * period_s))
             if video is not None and tick % ticks_per_frame == 0:
                 video.capture(figure.segments())
             tick += 1

@@ -9,8 +9,10 @@ from shared.contract.messages import GRIPPER_MAX_OPENING_M
 from shared.sim import SimState
 
 
-def state_message(state: SimState) -> RobotState:
-    """The contract's view of one simulator snapshot."""
+def state_message(state: SimState, sim_time_s: float | None = None) -> RobotState:
+    """The contract's view of one snapshot: the simulator's, ``sim_time_s`` into the simulation
+    (the cell's clock: it runs on across handovers, whose physics each restart at 0), or the
+    observed real arms' (None: their clock is the wall clock)."""
     quat_wxyz = state.object_quat_wxyz / np.linalg.norm(state.object_quat_wxyz)
     return RobotState(
         q=state.q.tolist(),
@@ -20,4 +22,5 @@ def state_message(state: SimState) -> RobotState:
         held_by_robot=list(state.object_held_by_robot),
         held_by_receiver=list(state.object_held_by_receiver),
         dropped=bool(state.object_dropped),
+        sim_time_s=sim_time_s,
     )

@@ -141,6 +141,17 @@ class RobotState(Message):
         Optional(Flags(2)), doc="object attached to receiver (left, right) hand", default=None
     )
     dropped: bool | None = spec(Optional(Flag()), doc="object fell", default=None)
+    sim_time_s: float | None = spec(
+        Optional(_STAMP), doc="simulated time since the simulator started [s]; None from real arms", default=None
+    )
+
+    @property
+    def clock_s(self) -> float:
+        """When this state holds on the robot's own clock: the simulated time in a simulated
+        cell (which may run slower than the wall clock), the wall-clock stamp on real arms.
+        Whatever reacts to the robot's motion in time (the gripper's confirmation, the
+        synthetic receiver) reads this, so a simulator behind real time slows it alike."""
+        return self.stamp if self.sim_time_s is None else self.sim_time_s
 
 
 @dataclass(frozen=True, kw_only=True)

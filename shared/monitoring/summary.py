@@ -17,7 +17,8 @@ MM_PER_M = 1000.0
 MS_PER_S = 1000.0
 SIM_REAL_TIME_MIN = 0.9
 """A simulator slower than this share of real time moves the arms that much slower in
-wall-clock time: the robot's pace is then the machine's as much as the controller's."""
+wall-clock time: against a receiver that moves by the wall clock (``mocap.clock: wall``)
+the robot's pace is then the machine's as much as the controller's."""
 
 
 def _stats(values: list[float], scale: float, names: tuple[str, ...]) -> dict[str, float | None]:

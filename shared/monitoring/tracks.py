@@ -4,8 +4,11 @@ The human-likeness measures (:mod:`shared.learning.likeness`) compare the robot 
 human givers on the robot's *measured* hands: ``robot/state`` between a handover's
 ``event/handover_start`` and ``event/handover_end`` (by their stamps, on the simulator's
 clock, the same clock that stamps the states), with the receiver's hands from
-``mocap/receiver`` interpolated at the states' stamps (and its stature, when the source
-sends it). The giver holds while any gripper
+``mocap/receiver`` interpolated at the states' times (and its stature, when the source
+sends it). Times are the robot's clock (``RobotState.clock_s``): in a simulated cell the
+simulated time, so a simulator slower than real time does not count as a slow robot;
+a frame's time there is its stamp carried onto that clock through the states' (stamp,
+simulated time) pairs. The giver holds while any gripper
 holds the object; the receiver holds once both of its hands do. A track starts where the
 handover's receiver appears: the varied synthetic receivers are a new person from the
 handover start, and the previous person's last frames (still carrying the last object)
@@ -59,9 +62,19 @@ def _this_persons_frames(frames: list[ReceiverHands]) -> int:
     return first
 
 
+def _on_robot_clock(stamp_s: np.ndarray, state_stamp_s: np.ndarray, state_time_s: np.ndarray) -> np.ndarray:
+    """Wall-clock stamps carried onto the states' clock: interpolated between the states,
+    and beyond the first or last state shifted by its offset (the identity on real arms)."""
+    on_clock = np.interp(stamp_s, state_stamp_s, state_time_s)
+    for outside, edge in ((stamp_s < state_stamp_s[0], 0), (stamp_s > state_stamp_s[-1], -1)):
+        on_clock[outside] = state_time_s[edge] + (stamp_s[outside] - state_stamp_s[edge])
+    return on_clock
+
+
 def _track(states: list[RobotState], frames: list[ReceiverHands]) -> HandoverTrack:
-    time_s = np.array([m.stamp for m in states])
-    frame_s = np.array([m.stamp for m in frames])
+    stamp_s = np.array([m.stamp for m in states])
+    time_s = np.array([m.clock_s for m in states])
+    frame_s = _on_robot_clock(np.array([m.stamp for m in frames]), stamp_s, time_s)
 
     def receiver(side: str) -> np.ndarray:
         values = np.array([getattr(f, side) for f in frames])

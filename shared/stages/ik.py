@@ -1,9 +1,11 @@
 """The ik stage: ``plan/grip`` + the newest ``robot/state`` -> ``robot/command``, and the release.
 
-The gripper policy's clock is the measured state's ``stamp`` (when the
-receiver's grasp was measured), not the wall clock at the time of the plan:
-the release then depends only on what the stage received, so a recording
-rebuilds it exactly.
+The gripper policy's clock is the measured state's ``clock_s`` (when the
+receiver's grasp was measured: simulated time in a simulated cell, the stamp on
+real arms), not the wall clock at the time of the plan: the release then depends
+only on what the stage received, so a recording rebuilds it exactly, and a
+simulator behind real time holds the grasp as long in simulated time as it would
+in real time.
 """
 
 from __future__ import annotations
@@ -58,7 +60,7 @@ class IkStage(Stage):
             self.count("waiting_for_state")
             return None
         opening_m = self.gripper.opening_m(
-            time_s=state.stamp,
+            time_s=state.clock_s,
             receiver_holds=state.held_by_receiver or (False, False),
             phase=message.phase,
         )

@@ -10,7 +10,6 @@ import json
 
 import pytest
 
-from shared.monitoring.summary import SIM_REAL_TIME_MIN
 from tests.conftest import run_cli
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
@@ -63,13 +62,11 @@ def test_hsmm_hands_over_at_a_human_givers_pace(tmp_path, height_m):
     assert likeness["transfer_height_abs_error_m"] <= 0.05, likeness
     # the synthetic receivers themselves reach like the data's people (measured 1.17)
     assert 0.75 <= likeness["receiver_peak_speed_ratio"] <= 1.35, likeness
-    # The pace is the robot's, in wall-clock time: a simulator slower than real time moves
-    # the arms that much slower (measured: 0.65x real time on a saturated 2-core machine,
-    # pace 0.62 at 1.55 m), and no controller can make up for the machine then.
+    # The pace is on the simulator's clock, which the receiver follows (mocap.clock: sim), so
+    # a machine that cannot keep real time slows person and arms alike: 0.95 at 1.55 m and
+    # 0.71-0.77 at 1.95 m with the simulator at 0.62-0.80x real time, as where it keeps up.
+    assert summary["mocap_clock"] == "sim"
     real_time = summary["sim_real_time_factor"]
-    if likeness["peak_speed_ratio"] < HUMAN_PACE[height_m] and real_time < SIM_REAL_TIME_MIN:
-        pytest.skip(f"the simulator ran at {real_time:.2f}x real time here, so the robot's pace "
-                    f"({likeness['peak_speed_ratio']:.2f}) cannot be judged on this machine now")
     assert likeness["peak_speed_ratio"] >= HUMAN_PACE[height_m], (likeness, f"sim at {real_time:.2f}x real time")
 
 

@@ -5,11 +5,18 @@ from __future__ import annotations
 import json
 import socket
 import threading
+import time
 
 import numpy as np
 import pytest
 
+from services.cli.demo.cell import wait_for_services
+from services.mocap import observe_object
+from services.mocap.sources import MocapConfig, build_source
+from shared.bus import BusConfig, Node
 from shared.config import load_config, section
+from shared.contract import HandPair, ObjectPose, ReceiverHands, RobotState
+from shared.mocap.clock import RobotClock
 from shared.data import SynthConfig, write_synthetic_dataset
 from shared.runtime import ControlConfig
 from tests.conftest import free_port
@@ -25,7 +32,7 @@ def _echo(cell, count: int) -> list[dict]:
 
 
 def test_synthetic_receiver_streams_at_the_control_rate(cell):
-    cell.service("mocap", "--receiver-height", "1.6")
+    cell.service("mocap", "--receiver-height", "1.6", "--clock", "wall")
     frames = _echo(cell, 40)
     stamps = np.array([f["stamp"] for f in frames])
     period_s = section(load_config(None), "control", ControlConfig).period_s  # 1/120 s by default
@@ -34,10 +41,49 @@ def test_synthetic_receiver_streams_at_the_control_rate(cell):
     assert all(f["left"][1] < f["right"][1] for f in frames), "facing the robot, the left hand is at -y"
 
 
+def _frames_until(node: Node, deadline_s: float, count: int | None = None) -> list[ReceiverHands]:
+    """The frames received until ``deadline_s`` (a monotonic time), or until ``count`` came."""
+    frames: list[ReceiverHands] = []
+    while (count is None or len(frames) < count) and (remaining_s := deadline_s - time.monotonic()) > 0:
+        received = node.receive(timeout_s=remaining_s)
+        if received is not None and isinstance(received.message, ReceiverHands):
+            frames.append(received.message)
+    return frames
+
+
+def test_on_the_simulators_clock_each_state_is_one_frame_at_its_simulated_time(cell):
+    """A simulator at half real time: states 1/120 s of simulated time apart, sent every
+    1/60 s. The person moves by the simulated time, one frame per state: the frames are
+    what the same receiver computes offline at those times, bit for bit."""
+    period_s = section(load_config(None), "control", ControlConfig).period_s
+    cell.service("mocap", "--receiver-height", "1.6")  # the default clock: sim
+    states = [RobotState(q=[0.0] * 14, hands=HandPair(left=[0.45, 0.2, 1.1], right=[0.45, -0.2, 1.1]),
+                         gripper=[0.0, 0.0], object=ObjectPose(position=[0.45, 0.0, 1.1], quat_wxyz=[1, 0, 0, 0]),
+                         held_by_robot=[True, True], held_by_receiver=[False, False], sim_time_s=k * period_s)
+              for k in range(1, 181)]
+    frames: list[ReceiverHands] = []
+    with Node("probe", BusConfig(cell=cell.cell, connect=(cell.endpoint,))) as node:
+        node.subscribe(ReceiverHands)
+        publish_state = node.publisher(RobotState)
+        wait_for_services(node.session, cell.cell, ["mocap"])
+        time.sleep(0.5)  # the token is declared just before the service subscribes
+        assert node.receive(timeout_s=0.3) is None, "no frame before the first state"
+        for state in states:
+            publish_state.put(state)
+            frames += _frames_until(node, time.monotonic() + 2 * period_s)  # drained, the inbox is bounded
+        frames += _frames_until(node, time.monotonic() + 10.0, len(states) - len(frames))
+    assert len(frames) == len(states)
+    source, clock = build_source(MocapConfig(receiver_height_m=1.6)), RobotClock()
+    offline = [source.next_frame(clock.time_of(state), scene=observe_object(state, None)) for state in states]
+    assert [f.left for f in frames] == [tuple(o.left.tolist()) for o in offline]
+    assert [f.right for f in frames] == [tuple(o.right.tolist()) for o in offline]
+    assert np.ptp([f.left[0] for f in frames]) > 0.05, "the receiver reaches within 1.5 s of simulated time"
+
+
 def test_replay_source_plays_a_take_in_the_dataset_layout(cell, tmp_path):
     report = write_synthetic_dataset(tmp_path, pairs=1, seed=5, config=SynthConfig(objects=("dishes",)))
     take = next(p for p in report.files if "double" in p.name)
-    cell.service("mocap", "--demo", str(take))
+    cell.service("mocap", "--demo", str(take), "--clock", "wall")
     frames = _echo(cell, 240)  # 2 s of a take
     lefts = np.array([f["left"] for f in frames])
     assert np.ptp(lefts[:, 0]) > 0.005, "the receiver moves"

@@ -28,9 +28,12 @@ def _end(stamp_s: float, index: int) -> Seen:
     return Seen(stamp_s, HandoverEnd(detail=detail, stamp=stamp_s, origin=stamp_s))
 
 
-def _handover(trace: Trace, t0_s: float, index: int, rng: np.random.Generator) -> None:
+def _handover(trace: Trace, t0_s: float, index: int, rng: np.random.Generator, slowdown: float | None = None) -> None:
     """One handover: reach in REACH_S, the receiver takes hold at REACH_S, the robot lets go
-    0.3 s later and backs off fast (which must not count as holding speed)."""
+    0.3 s later and backs off fast (which must not count as holding speed). With
+    ``slowdown`` a simulator runs it that many times slower than real time: the states
+    carry the simulated time, every stamp is that much further apart."""
+    stretch = slowdown or 1.0
     trace.messages["HandoverStart"].append(_start(t0_s, index))
     for k in range(int(2.0 * RATE_HZ)):
         t_s = k / RATE_HZ + rng.uniform(-0.002, 0.002)  # bus jitter in the stamps
@@ -38,8 +41,9 @@ def _handover(trace: Trace, t0_s: float, index: int, rng: np.random.Generator) -
         back_m = max(0.0, t_s - REACH_S - 0.3) * 1.0
         x_m = 0.3 + REACH_M * s - back_m
         holds_robot, holds_receiver = t_s <= REACH_S + 0.3, t_s >= REACH_S
-        stamp_s = t0_s + t_s
-        trace.messages["RobotState"].append(Seen(stamp_s, RobotState(
+        stamp_s = t0_s + stretch * t_s
+        sim_time_s = None if slowdown is None else 3.0 * index + t_s
+        trace.messages["RobotState"].append(Seen(stamp_s, RobotState(sim_time_s=sim_time_s,
             q=[0.0] * 14, hands={"left": [x_m, 0.2, 1.0], "right": [x_m, -0.2, 1.0]}, gripper=[0.0, 0.0],
             object={"position": [x_m, 0.0, 1.0], "quat_wxyz": [1.0, 0.0, 0.0, 0.0]},
             held_by_robot=[holds_robot] * 2, held_by_receiver=[holds_receiver] * 2, stamp=stamp_s, origin=stamp_s)))
@@ -47,7 +51,7 @@ def _handover(trace: Trace, t0_s: float, index: int, rng: np.random.Generator) -
         trace.messages["ReceiverHands"].append(Seen(stamp_s, ReceiverHands(
             left=[r_x, -0.2, 0.9], right=[r_x, 0.2, 0.9], height_m=1.8, stamp=stamp_s + 0.001,
             origin=stamp_s + 0.001)))
-    trace.messages["HandoverEnd"].append(_end(t0_s + 2.0, index))
+    trace.messages["HandoverEnd"].append(_end(t0_s + stretch * 2.0, index))
 
 
 @pytest.fixture
@@ -81,6 +85,25 @@ def test_summary_compares_the_robot_with_the_human_reference(trace: Trace) -> No
     assert likeness["receiver_peak_speed_ratio"] == pytest.approx(1.0, abs=0.03)  # 1.875 x 0.2 m / 1 s
     # the receiver is 1.8 m tall: the law says 0.25 * (2.2 + 1.8) = 1.0 m; the robot hands it over at 1.0 m
     assert likeness["transfer_height_error_m"] == pytest.approx(0.0, abs=1e-6)
+
+
+def test_a_simulator_behind_real_time_is_measured_on_its_own_clock() -> None:
+    """At half real time every stamp is twice as far apart, but the states' simulated time
+    says how fast the robot moved: the same ratios as in real time, the receiver's frames
+    (stamped by the wall clock) carried onto that clock too."""
+    slow, rng = Trace(), np.random.default_rng(0)
+    for index in range(2):
+        _handover(slow, 100.0 + 6.0 * index, index, rng, slowdown=2.0)
+    tracks = handover_tracks(slow)
+    assert len(tracks) == 2
+    assert tracks[1].time_s[0] == pytest.approx(3.0, abs=0.02)  # simulated seconds (the stamps are near 106)
+    assert tracks[1].time_s[tracks[1].transfer_index] - tracks[1].time_s[0] == pytest.approx(REACH_S, abs=0.011)
+    from shared.learning.likeness import giver_share, peak_speed_mps, receiver_peak_speed_mps
+
+    for track in tracks:
+        assert peak_speed_mps(track) == pytest.approx(1.875 * REACH_M / REACH_S, rel=0.03)
+        assert receiver_peak_speed_mps(track) == pytest.approx(1.875 * RECEIVER_M / REACH_S, rel=0.03)
+        assert giver_share(track) == pytest.approx(REACH_M / (REACH_M + RECEIVER_M), abs=0.01)
 
 
 def test_a_handover_seen_too_briefly_gives_no_track() -> None:

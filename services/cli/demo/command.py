@@ -133,7 +133,7 @@ def demo_command(args: argparse.Namespace) -> int:
                           title=f"{args.handovers} handovers, {args.controller} controller")
     summary.update(report=str(report) if report else None, run_folder=str(out), exit_codes=exit_codes,
                    video=str(out / "handover.mp4") if args.video else None,
-                   viewer=view_url)
+                   viewer=view_url, mocap_clock=_mocap_clock(tree))
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
     if args.json:
         print(json_line(summary))
@@ -211,6 +211,15 @@ def _replayed_object(comparison: dict) -> str | None:
     return replayed.object_name if replayed is not None and replayed.object_name in object_names() else None
 
 
+def _mocap_clock(tree: dict) -> str:
+    """The receiver's clock in this cell: ``sim`` (it moves by the simulated time of the
+    robot's states) or ``wall``."""
+    from services.mocap.sources import MocapConfig
+    from shared.config import section
+
+    return "sim" if section(tree, "mocap", MocapConfig).on_robot_clock else "wall"
+
+
 def _interrupt(signum: int, frame: object) -> None:
     signal.signal(signal.SIGTERM, signal.SIG_IGN)  # a second one must not cut the cleanup short
     raise KeyboardInterrupt
@@ -238,9 +247,14 @@ def _print_table(summary: dict) -> None:
         if likeness.get("receiver_peak_speed_ratio") is not None:
             print(f"the receiver against the data's: peak hand speed x{likeness['receiver_peak_speed_ratio']:.2f}")
         real_time = summary.get("sim_real_time_factor")
-        if real_time is not None and real_time < SIM_REAL_TIME_MIN:
-            print(f"the simulator ran at {real_time:.2f}x real time on this machine: the arms moved that much "
-                  f"slower than planned, so the pace above is the machine's as much as the controller's")
+        if real_time is not None and real_time < SIM_REAL_TIME_MIN and summary.get("mocap_clock") == "wall":
+            print(f"the simulator ran at {real_time:.2f}x real time on this machine while the receiver moved by "
+                  f"the wall clock: against the simulated arms the person was {1 / real_time:.1f}x faster, so the "
+                  f"pace above is the machine's as much as the controller's (the default mocap.clock, sim, "
+                  f"slows the person with the simulator)")
+        elif real_time is not None and real_time < SIM_REAL_TIME_MIN:
+            print(f"the simulator ran at {real_time:.2f}x real time: the person and the arms both moved on its "
+                  f"clock, which the measures above use; latencies are wall-clock")
     replay = summary.get("replay")
     if replay and replay["path_rmse_m"] is not None:
         print(f"against {replay['demonstration']}'s giver: path RMSE {replay['path_rmse_m']:.3f} m "
