@@ -10,7 +10,11 @@ through a loopback router; a receiver process takes every message, as one of:
 - ``zenoh``: a plain subscriber callback that unpacks the msgpack map and reads its stamp
   (the floor: what Zenoh and msgpack cost, as the relays of ``relay_chain.py``);
 - ``node``: a ``Node`` subscription whose service loop takes each validated message from
-  the inbox (``node.messages()``), as every service does.
+  the inbox (``node.messages()``), as every service does;
+- ``stage``: the same with the stale-input watchdog on that input, as every pipeline stage
+  runs its sensed inputs (``services/stage_loop.py``). The watchdog is told of arrivals by
+  the node's callback; it used to declare a subscriber of its own, which on this machine
+  cost a stage ~0.1 ms of CPU per message (a second callback and decode).
 each in both of the services' Zenoh modes (``MODES``: peer, the default, and client; the
 source and the receiver both in it, through the same router). The cases alternate,
 ``--repeat`` runs each, in one run of this script. Per run: the receiver's CPU time (all
@@ -38,12 +42,13 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from shared.bus import BusConfig, Node, open_client_session  # noqa: E402
+from shared.bus.watchdog import InputWatchdog, SafetyConfig  # noqa: E402
 from shared.config import load_config  # noqa: E402
 from shared.contract import ReceiverHands, topic_key  # noqa: E402
 from services.cli.demo.cell import LocalCell  # noqa: E402
 from common import load_average, write_results  # noqa: E402
 
-VARIANTS = ("zenoh", "node")
+VARIANTS = ("zenoh", "node", "stage")
 MODES = {"peer": "zenoh/service-peer.json5", "client": "zenoh/service.json5"}
 CELL = "busbench"
 WARMUP_MESSAGES = 100  # the receiver's window opens after these (sessions and routes settled)
@@ -84,6 +89,8 @@ def receive(variant: str, mode: str, endpoint: str, seconds: float) -> dict[str,
     else:
         with Node("probe", config) as node:
             node.subscribe(ReceiverHands)
+            if variant == "stage":
+                InputWatchdog(node, (ReceiverHands,), SafetyConfig())
             print("ready", flush=True)
             for message in node.messages():
                 took(message.stamp)
@@ -156,6 +163,8 @@ def main() -> None:
         "load_average": {"before": load_before, "after": load_average()},
         "runs": runs, "median": medians,
         "ratio_cpu_node_over_zenoh": {mode: round(m["node"]["cpu_us_per_message"] / m["zenoh"]["cpu_us_per_message"], 2)
+                                      for mode, m in medians.items()},
+        "ratio_cpu_stage_over_node": {mode: round(m["stage"]["cpu_us_per_message"] / m["node"]["cpu_us_per_message"], 2)
                                       for mode, m in medians.items()},
         "ratio_cpu_node_peer_over_client": round(medians["peer"]["node"]["cpu_us_per_message"]
                                                  / medians["client"]["node"]["cpu_us_per_message"], 2),

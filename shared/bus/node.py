@@ -15,7 +15,7 @@ import copy
 import logging
 import threading
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, fields
 from typing import TypeVar
 
@@ -142,6 +142,7 @@ class Node:
         self._declared: list = []
         self._publishers: list[Publisher] = []
         self._stats_thread: threading.Thread | None = None
+        self._arrival_listeners: dict[type[Message], list[Callable[[], None]]] = {}
 
     def __enter__(self) -> Node:
         self._session = open_client_session(self.config, wait_s=self.config.connect_wait_s)
@@ -187,6 +188,13 @@ class Node:
                 keyexpr, lambda sample: self._on_sample(message_type, sample)
             )
         )
+
+    def on_arrival(self, message_type: type[Message], listener: Callable[[], None]) -> None:
+        """Call ``listener`` (on Zenoh's thread) for each valid, fresh ``message_type`` that
+        :meth:`subscribe` delivers, whatever the service loop is doing. Why not a subscriber
+        of the listener's own: on one session that is a second callback and a second decode
+        of every sample (on a 2-core machine ~0.1 ms each), for a time of arrival."""
+        self._arrival_listeners.setdefault(message_type, []).append(listener)
 
     def declare_raw_subscriber(self, keyexpr: str, callback) -> None:
         """Undecoded samples for observers that keep bytes as they are (the recorder)."""
@@ -257,6 +265,8 @@ class Node:
         if self.config.max_age_s and time.time() - message.stamp > self.config.max_age_s:
             self.counters.add("dropped_stale")
             return
+        for listener in self._arrival_listeners.get(message_type, ()):
+            listener()
         with self._inbox_ready:
             if len(self._inbox) >= self.config.inbox_depth:
                 self._drop_oldest_sample()

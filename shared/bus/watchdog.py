@@ -3,8 +3,9 @@
 A control stage that keeps acting on the last ``robot/state`` after the robot
 stopped reporting, or on a receiver that mocap stopped tracking, acts on a world
 that may no longer be there. The watchdog keeps, per watched message type, when
-the last valid and fresh message arrived (on a subscriber of its own, so it sees
-arrivals even while the service loop is busy or idle). An input that was seen and
+the last valid and fresh message arrived (told by the node's receive callback,
+:meth:`Node.on_arrival`, so it sees arrivals even while the service loop is busy or
+idle). An input that was seen and
 then stays silent for longer than ``safety.input_stale_s`` is *stale*: the service
 holds (asks :meth:`InputWatchdog.stale`) and the watchdog announces
 ``event/input_stale`` once, with the input and the service; when the input comes
@@ -21,8 +22,8 @@ from dataclasses import dataclass
 
 import zenoh
 
-from shared.contract import Event, Message, decode
-from shared.errors import ConfigError, ContractError
+from shared.contract import Event, Message
+from shared.errors import ConfigError
 
 STALE, RESUMED = "input_stale", "input_resumed"
 
@@ -39,7 +40,7 @@ class SafetyConfig:
 
 
 class InputWatchdog:
-    """Watches ``inputs`` of an open node until the node stops."""
+    """Watches ``inputs`` of an open node (which it subscribes to) until the node stops."""
 
     def __init__(self, node, inputs: Sequence[type[Message]], config: SafetyConfig) -> None:
         self._node = node
@@ -49,8 +50,7 @@ class InputWatchdog:
         self._stale: dict[type[Message], float] = {}  # stale input -> its last arrival
         self._announce = {kind: node.publisher(Event, kind) for kind in (STALE, RESUMED)}
         for message_type in inputs:
-            node.declare_raw_subscriber(
-                node.key(message_type), lambda sample, t=message_type: self._arrived(t, sample))
+            node.on_arrival(message_type, lambda t=message_type: self._arrived(t))
         self._thread = threading.Thread(target=self._watch, name=f"{node.service}-watchdog", daemon=True)
         self._thread.start()
 
@@ -60,14 +60,7 @@ class InputWatchdog:
             last_s = self._last_s.get(message_type)
         return last_s is not None and time.monotonic() - last_s > self._stale_after_s
 
-    def _arrived(self, message_type: type[Message], sample: zenoh.Sample) -> None:
-        try:
-            message = decode(message_type, sample.payload.to_bytes())
-        except ContractError:
-            return  # garbage is no sign of life; the inbox counts it
-        max_age_s = self._node.config.max_age_s
-        if max_age_s and time.time() - message.stamp > max_age_s:
-            return
+    def _arrived(self, message_type: type[Message]) -> None:
         with self._lock:
             self._last_s[message_type] = time.monotonic()
 
