@@ -53,6 +53,8 @@ def run_demo(controller: str, handovers: int, seed: int, extra: tuple[str, ...] 
         "handover_duration_s": {"mean": sum(durations) / len(durations), "max": max(durations)},
         "replay": {key: value for key, value in (summary.get("replay") or {}).items() if key != "per_handover"},
         "wall_time_s": round(wall_s, 1),
+        "mocap_clock": summary["mocap_clock"],
+        "sim_real_time_factor": summary["sim_real_time_factor"],
         "load_average_after": load_average(),
     }
 

@@ -116,7 +116,15 @@ def demo_hsmm() -> str:
     return (f"| closed loop, seeded varied receivers (1.55-1.95 m), HSMM, 120 Hz, Franka-like arms | "
             f"{data['handovers_per_controller']} receivers: {_handed_over(row)}; like a human giver: {_likeness(row)}; "
             f"mocap-to-command latency {_ms(row['latency_ms'])}; {row['handover_duration_s']['mean']:.1f} s per "
-            f"handover; load average {_loads(row.get('load_average_after', []))} | `bench/bench_demo.py` |")
+            f"handover{_clock(row)}; load average {_loads(row.get('load_average_after', []))} | `bench/bench_demo.py` |")
+
+
+def _clock(row: dict) -> str:
+    """Whose clock the receiver (and the measures) ran on, and how fast the simulator kept up."""
+    if row.get("mocap_clock") is None:
+        return ""
+    return (f"; the receiver on the {row['mocap_clock']} clock, the simulator at "
+            f"{row['sim_real_time_factor']:.2f}x real time")
 
 
 def demo_baseline() -> str:
@@ -190,9 +198,13 @@ def bus() -> str:
 
     def mode(name: str) -> str:
         zenoh, node = data["median"][name]["zenoh"], data["median"][name]["node"]
-        return (f"{name}: a service's inbox to its loop {node['cpu_us_per_message']:.0f} µs, a plain Zenoh callback "
-                f"with msgpack {zenoh['cpu_us_per_message']:.0f} µs (ratio {data['ratio_cpu_node_over_zenoh'][name]:.2f}); "
-                f"stamp to loop {node['latency_p50_ms']:.2f} / {node['latency_p99_ms']:.2f} ms")
+        stage = data["median"][name].get("stage")
+        watched = "" if stage is None else (f", with the stale-input watchdog {stage['cpu_us_per_message']:.0f} µs "
+                                            f"(ratio {data['ratio_cpu_stage_over_node'][name]:.2f})")
+        return (f"{name}: a service's inbox to its loop {node['cpu_us_per_message']:.0f} µs{watched}, a plain Zenoh "
+                f"callback with msgpack {zenoh['cpu_us_per_message']:.0f} µs (ratio "
+                f"{data['ratio_cpu_node_over_zenoh'][name]:.2f}); stamp to loop {node['latency_p50_ms']:.2f} / "
+                f"{node['latency_p99_ms']:.2f} ms")
 
     return (f"| receiving one message, {data['rate_hz']:g} Hz through a loopback router, CPU per message (median of "
             f"{data['repeat']} runs each) | {'; '.join(mode(name) for name in data['median'])}; load average "
