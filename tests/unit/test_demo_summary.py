@@ -63,3 +63,34 @@ def test_report_speeds_use_message_stamps_and_skip_handover_resets():
     index, speed = _speeds_mps(samples, lambda m: m.left, breaks_s=[10.25])
     assert list(index) == [1, 2]
     np.testing.assert_allclose(speed, [0.1, 0.1])
+
+
+def _printed(capsys, **summary_fields) -> str:
+    from services.cli.demo.command import _print_table
+
+    likeness = {"peak_speed_ratio": 0.9, "reach_duration_ratio": 0.8, "giver_share": 0.4, "giver_share_human": 0.43,
+                "transfer_height_error_m": 0.0, "receiver_peak_speed_ratio": 1.0, "n_handovers": 1}
+    _print_table({"per_handover": [], "human_likeness": likeness, "replay": None, "latency_ms": {"p50": 5, "p99": 9},
+                  "succeeded": 1, "handovers": 1, "dropped": 0, "controller": "hsmm", "run_folder": "runs/x",
+                  "report": None, "recording": None, **summary_fields})
+    return capsys.readouterr().out
+
+
+def test_a_slow_simulator_is_the_machines_pace_only_against_a_wall_clock_receiver(capsys):
+    from services.cli.demo.command import _mocap_clock
+    from shared.config import load_config
+
+    assert _mocap_clock(load_config(None)) == "sim"  # the default: the person on the simulator's clock
+    assert _mocap_clock(load_config(overrides=["mocap.clock=wall"])) == "wall"
+    assert _mocap_clock(load_config(overrides=["mocap.source=natnet"])) == "wall"  # a live person
+    from services.mocap.sources import MocapConfig
+    from shared.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="wall-clock time"):
+        MocapConfig(source="natnet", clock="sim")
+    with pytest.raises(ConfigError, match="valid: sim, wall"):
+        MocapConfig(clock="robot")
+    assert "2.0x faster" in _printed(capsys, sim_real_time_factor=0.5, mocap_clock="wall")
+    on_its_clock = _printed(capsys, sim_real_time_factor=0.5, mocap_clock="sim")
+    assert "faster" not in on_its_clock and "both moved on its clock" in on_its_clock
+    assert "real time" not in _printed(capsys, sim_real_time_factor=0.95, mocap_clock="wall")
