@@ -101,9 +101,14 @@ def _stall_and_check(cell: FaultyCell, monitor: CellMonitor, stalled: str, silen
     else:  # a new handover began meanwhile: ik starts over from the measured joints
         measured_q = np.array(between(trace, RobotState, 0, first_s)[-1].q)
         assert np.abs(np.array(after[0].q) - measured_q).max() <= 0.15 + limits.velocity.max() * PERIOD_S
-    # until the simulator resets the scene for the next handover (a teleport, not a motion)
-    next_start = [s.received_s for s in trace.of(HandoverStart) if s.received_s > stopped_s]
-    measured = [s.q for s in between(trace, RobotState, stopped_s - 1.0, min(next_start, default=time.time()) - 0.05)]
+    # Until the simulator resets the scene for the next handover (a teleport, not a motion), by
+    # the simulator's own stamps: it announces the start before the new scene's first state, but
+    # Zenoh orders per key only, so the states can arrive first (seen: a 0.88 rad "jump" from a
+    # reset whose start came in later). States of the last 0.5 s are left out: their start may
+    # still be in flight.
+    next_start = [s.message.stamp for s in trace.of(HandoverStart) if s.message.stamp > stopped_s]
+    end_s = min(next_start, default=time.time() - 0.5)
+    measured = [s.message.q for s in trace.of(RobotState) if stopped_s - 1.0 <= s.message.stamp < end_s]
     assert np.abs(np.diff(np.array(measured), axis=0)).max() < 0.05, "the measured joints never jumped"
     states = [s.message for s in trace.of(RobotState)]
     assert not dropped(states) and all(all(s.held_by_robot) or any(s.held_by_receiver) for s in states[-50:])
