@@ -95,20 +95,23 @@ def _stall_and_check(cell: FaultyCell, monitor: CellMonitor, stalled: str, silen
     before = between(trace, RobotCommand, 0, resumed_s)[-1]  # the last one ik sent
     first_s = first_after(trace, RobotCommand, resumed_s)
     after = between(trace, RobotCommand, resumed_s, time.time())
-    if not between(trace, HandoverStart, stopped_s, first_s):
+    # a new handover between the two commands (by the senders' stamps: one may have begun just
+    # before the stall, before ik had sent a command for it) restarts ik from the measured joints
+    starts = [s.message.stamp for s in trace.of(HandoverStart)]
+    if not any(before.stamp < t < after[0].stamp for t in starts):
         step = np.abs(np.array(after[0].q) - np.array(before.q)).max()
         assert step <= 1.5 * limits.velocity.max() * PERIOD_S, f"first command after the gap jumps {step:.3f} rad"
     else:  # a new handover began meanwhile: ik starts over from the measured joints
         measured_q = np.array(between(trace, RobotState, 0, first_s)[-1].q)
         assert np.abs(np.array(after[0].q) - measured_q).max() <= 0.15 + limits.velocity.max() * PERIOD_S
-    # Until the simulator resets the scene for the next handover (a teleport, not a motion), by
-    # the simulator's own stamps: it announces the start before the new scene's first state, but
-    # Zenoh orders per key only, so the states can arrive first (seen: a 0.88 rad "jump" from a
-    # reset whose start came in later). States of the last 0.5 s are left out: their start may
-    # still be in flight.
-    next_start = [s.message.stamp for s in trace.of(HandoverStart) if s.message.stamp > stopped_s]
-    end_s = min(next_start, default=time.time() - 0.5)
-    measured = [s.message.q for s in trace.of(RobotState) if stopped_s - 1.0 <= s.message.stamp < end_s]
+    # Within one scene: a reset for the next handover is a teleport, not a motion. Scenes are
+    # told apart by the simulator's own stamps (it announces a start before the new scene's first
+    # state): from the last start before the stall, if it came within the second before it
+    # (CI saw a 0.87 rad "jump" from such a reset), to the first start after it. States of the
+    # last 0.5 s are left out: their start may still be in flight.
+    begin_s = max([stopped_s - 1.0, *(t for t in starts if t <= stopped_s)])
+    end_s = min((t for t in starts if t > stopped_s), default=time.time() - 0.5)
+    measured = [s.message.q for s in trace.of(RobotState) if begin_s <= s.message.stamp < end_s]
     assert np.abs(np.diff(np.array(measured), axis=0)).max() < 0.05, "the measured joints never jumped"
     states = [s.message for s in trace.of(RobotState)]
     assert not dropped(states) and all(all(s.held_by_robot) or any(s.held_by_receiver) for s in states[-50:])
