@@ -40,7 +40,8 @@ class SafetyConfig:
 
 
 class InputWatchdog:
-    """Watches ``inputs`` of an open node (which it subscribes to) until the node stops."""
+    """Watches ``inputs`` of an open node until the node stops; the node must subscribe to
+    them (``Node.subscribe``): their arrivals are what it hears of."""
 
     def __init__(self, node, inputs: Sequence[type[Message]], config: SafetyConfig) -> None:
         self._node = node
