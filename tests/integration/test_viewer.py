@@ -82,6 +82,9 @@ class LatestState:
         with self._lock:
             self.state = decode(RobotState, sample.payload.to_bytes())
 
+    def close(self) -> None:
+        self._sub.undeclare()
+
     def wait(self) -> RobotState:
         deadline = time.monotonic() + 60
         while self.state is None:
@@ -101,8 +104,8 @@ def test_viewer_page_shows_the_arms_where_they_are_and_follows_them(cell, tmp_pa
     wait_for_port(port, timeout_s=120)
     assert viewer.poll() is None
     session = open_client_session(BusConfig(connect=(cell.endpoint,), cell=cell.cell))
+    latest = LatestState(session, cell.cell)
     try:
-        latest = LatestState(session, cell.cell)
         with HeadlessChromium(tmp_path / "profile", width=WIDTH, height=HEIGHT) as browser:
             browser.call("Emulation.setDeviceMetricsOverride", width=WIDTH, height=HEIGHT,
                          deviceScaleFactor=1, mobile=False)
@@ -129,6 +132,7 @@ def test_viewer_page_shows_the_arms_where_they_are_and_follows_them(cell, tmp_pa
                 kind="handover_start", detail={"index": 9, "depth_m": "deep"}, stamp=time.time(), origin=time.time())))
             time.sleep(1.0)
     finally:
+        latest.close()  # no callback of ours runs while the session closes
         session.close()
     assert viewer.poll() is None, viewer.stderr.read()[-2000:]
     viewer.send_signal(signal.SIGTERM)
