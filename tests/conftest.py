@@ -7,6 +7,7 @@ import signal
 import socket
 import subprocess
 import sys
+import threading
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -39,6 +40,29 @@ def wait_for(predicate, timeout_s: float, what: str) -> None:
         if time.monotonic() > deadline:
             raise AssertionError(f"timed out waiting for {what}")
         time.sleep(0.2)
+
+
+def wait_until_listening(echo: subprocess.Popen, timeout_s: float = 60.0) -> subprocess.Popen:
+    """Return a background ``handover echo`` (text pipes) once its stderr says it listens:
+    a fixed head start missed the first messages on a loaded CI machine. The lines before
+    that one are read by a thread (a pipe's buffered reader defeats select); the rest is
+    left for ``communicate``."""
+    said: list[str] = []
+    listening = threading.Event()
+
+    def read_until_listening() -> None:
+        for line in echo.stderr:
+            said.append(line)
+            if line.startswith("handover echo: listening on"):
+                break
+        listening.set()
+
+    threading.Thread(target=read_until_listening, daemon=True).start()
+    if not listening.wait(timeout_s):
+        raise AssertionError(f"handover echo did not listen within {timeout_s} s: {''.join(said)}")
+    if not (said and said[-1].startswith("handover echo: listening on")):
+        raise AssertionError(f"handover echo exited ({echo.wait()}) before it listened: {''.join(said)}")
+    return echo
 
 
 def run_cli(*args: str, timeout_s: float = 120.0) -> subprocess.CompletedProcess:
@@ -78,6 +102,10 @@ class Processes:
         process = subprocess.Popen(command, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         self.started.append(process)
         return process
+
+    def echo(self, keyexpr: str, *args: str) -> subprocess.Popen:
+        """``handover echo KEYEXPR ARGS`` in the background, returned once it listens."""
+        return wait_until_listening(self.cli_background("echo", keyexpr, *args))
 
     def stop_all(self) -> None:
         for process in self.started:

@@ -45,8 +45,25 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
     pub.add_argument("key", help="full key, e.g. handover/cell0/mocap/receiver")
     pub.add_argument("payload", help="JSON map; v, seq, stamp and origin are filled when absent")
     pub.add_argument("--json", action="store_true", help="print the sent message as JSON")
+    add_subscriber_wait(pub)
     add_config_args(pub)
     pub.set_defaults(handler=pub_command)
+
+
+def add_subscriber_wait(parser: argparse.ArgumentParser) -> None:
+    """``--wait-subscribers S``, for the tools that publish."""
+    parser.add_argument("--wait-subscribers", type=float, default=3.0, metavar="S",
+                        help="wait up to S s for a subscriber before sending (default 3; 0: send at once)")
+
+
+def wait_for_listeners(publishers, wait_s: float, tool: str) -> None:
+    """Wait for a subscriber of any of ``publishers`` (a ``KeyPublishers``); if none comes
+    within ``wait_s``, say so on stderr, since a wrong key or cell is the likely cause, and
+    let the caller send anyway."""
+    if not publishers.await_subscribers(wait_s):
+        keys = publishers.keys
+        named = ", ".join(keys[:3]) + (f" and {len(keys) - 3} more" if len(keys) > 3 else "")
+        print(f"handover {tool}: no subscriber of {named} after {wait_s:g} s; sending anyway", file=sys.stderr)
 
 
 def _open(args: argparse.Namespace):
@@ -63,6 +80,9 @@ def echo_command(args: argparse.Namespace) -> int:
     subscriber = session.declare_subscriber(
         args.keyexpr, lambda s: samples.put((str(s.key_expr), s.payload.to_bytes()))
     )
+    # A script that starts echo and then publishes waits for this line, not for a guessed
+    # delay: on a loaded machine opening the session takes seconds.
+    print(f"handover echo: listening on {args.keyexpr}", file=sys.stderr, flush=True)
     deadline = None if args.timeout is None else time.monotonic() + args.timeout
     printed = 0
     try:
@@ -141,6 +161,8 @@ def _print_table(cell: str, services: dict[str, dict[str, int]]) -> None:
 
 
 def pub_command(args: argparse.Namespace) -> int:
+    from shared.bus import KeyPublishers
+
     message_type = message_type_for_key(args.key)
     try:
         payload: Any = json.loads(args.payload)
@@ -153,10 +175,9 @@ def pub_command(args: argparse.Namespace) -> int:
     message = message_type.from_wire(payload)
     _, session = _open(args)
     try:
-        publisher = session.declare_publisher(args.key)
-        time.sleep(0.3)  # let the router learn the route before the single put
-        publisher.put(encode(message))
-        publisher.undeclare()
+        publishers = KeyPublishers(session, [args.key])
+        wait_for_listeners(publishers, args.wait_subscribers, "pub")
+        publishers.put(args.key, encode(message))
     finally:
         session.close()
     if args.json:

@@ -109,7 +109,7 @@ def live_replay_command(args: argparse.Namespace) -> int:
             wait_for_services(session, bus.cell, pipeline_services(args.file), timeout_s=60.0)
         report = live_check(args.file, session, bus.cell, speed=args.speed, should_stop=stop.is_set,
                             tolerance=DEFAULT_LIVE_TOLERANCE if args.tolerance is None else args.tolerance,
-                            live_out=args.live_out)
+                            live_out=args.live_out, wait_subscribers_s=args.wait_subscribers)
     finally:
         session.close()
     if not args.check:

@@ -8,6 +8,7 @@ import threading
 from pathlib import Path
 
 import services.recorder as recorder
+from services.cli.bus_tools import add_subscriber_wait, wait_for_listeners
 from shared.config import add_config_args, config_from_args
 from shared.runtime import configure_logging, stop_on_signals
 
@@ -31,6 +32,7 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
     replay.add_argument("--live-out", type=Path, default=None, metavar="FILE",
                         help="with --check: keep the live session (sources sent, outputs received) as MCAP")
     replay.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    add_subscriber_wait(replay)
     add_config_args(replay)
     replay.set_defaults(handler=replay_command)
 
@@ -46,7 +48,7 @@ def record_command(args: argparse.Namespace) -> int:
 
 
 def replay_command(args: argparse.Namespace) -> int:
-    from shared.bus import BusConfig, open_client_session
+    from shared.bus import BusConfig, KeyPublishers, open_client_session
     from shared.recording import read_samples, replay
 
     configure_logging()
@@ -54,12 +56,14 @@ def replay_command(args: argparse.Namespace) -> int:
         from services.cli.check_tools import live_replay_command
 
         return live_replay_command(args)
-    samples = read_samples(args.file, args.keys)
+    samples = list(read_samples(args.file, args.keys))
     session = open_client_session(BusConfig.from_tree(config_from_args(args)))
     stop = threading.Event()
     stop_on_signals(stop)
     try:
-        sent = replay(samples, session.put, speed=args.speed, should_stop=stop.is_set)
+        publishers = KeyPublishers(session, (sample.key for sample in samples))
+        wait_for_listeners(publishers, args.wait_subscribers, "replay")
+        sent = replay(samples, publishers.put, speed=args.speed, should_stop=stop.is_set)
     finally:
         session.close()
     result = {"file": str(args.file), "sent": sent}

@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import logging
 import time
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -120,3 +121,35 @@ def _check_endpoint(endpoint: str) -> None:
     protocol, separator, address = endpoint.partition("/")
     if not separator or protocol not in {"tcp", "udp", "tls", "quic", "ws", "unixsock-stream"} or not address:
         raise ConfigError(f"invalid endpoint {endpoint!r}; expected e.g. tcp/127.0.0.1:7447")
+
+
+
+class KeyPublishers:
+    """One Zenoh publisher per key, declared before anything is sent, for the tools that
+    publish (``pub``, ``replay``): they can then wait for someone to listen.
+
+    A session learns of the subscribers it can reach only some time after it opens (more
+    than a second on a loaded machine), and what it puts before then goes nowhere: a tool
+    that opened a session and sent at once lost its first message. A running cell's
+    subscribers match at once, so the wait costs nothing there.
+    """
+
+    def __init__(self, session: zenoh.Session, keys: Iterable[str]) -> None:
+        self._by_key = {key: session.declare_publisher(key) for key in dict.fromkeys(keys)}
+
+    @property
+    def keys(self) -> list[str]:
+        return list(self._by_key)
+
+    def put(self, key: str, data: bytes) -> None:
+        self._by_key[key].put(data)
+
+    def await_subscribers(self, timeout_s: float) -> bool:
+        """True once some key has a matching subscriber (at once without keys); False after
+        ``timeout_s``."""
+        deadline = time.monotonic() + timeout_s
+        while self._by_key and not any(p.matching_status.matching for p in self._by_key.values()):
+            if time.monotonic() >= deadline:
+                return False
+            time.sleep(0.01)
+        return True

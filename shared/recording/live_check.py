@@ -36,6 +36,7 @@ from typing import Any
 
 import zenoh
 
+from shared.bus import KeyPublishers
 from shared.contract import Event, ReceiverHands, RobotState, decode_for_key
 from shared.contract.keys import ROOT
 from shared.errors import ContractError
@@ -171,19 +172,19 @@ def _write_live_configurations(session: zenoh.Session, cell: str, services: list
 
 def live_check(path: Path, session: zenoh.Session, cell: str, *, tolerance: float = DEFAULT_LIVE_TOLERANCE,
                speed: float = 1.0, should_stop: Callable[[], bool] = lambda: False,
-               live_out: Path | None = None) -> LiveReport:
+               live_out: Path | None = None, wait_subscribers_s: float = 3.0) -> LiveReport:
     """Replay the sources of ``path`` into ``cell`` and compare the live outputs (see the module doc).
 
     The live session is written to ``live_out`` (default: a temporary file, removed after)."""
     with tempfile.TemporaryDirectory() as scratch:
         live_path = live_out or Path(scratch) / "live.mcap"
-        report = _live_check(path, session, cell, tolerance, speed, should_stop, live_path)
+        report = _live_check(path, session, cell, tolerance, speed, should_stop, live_path, wait_subscribers_s)
         report.exact = check_recording(live_path)
     return report
 
 
 def _live_check(path: Path, session: zenoh.Session, cell: str, tolerance: float, speed: float,
-                should_stop: Callable[[], bool], live_path: Path) -> LiveReport:
+                should_stop: Callable[[], bool], live_path: Path, wait_subscribers_s: float) -> LiveReport:
     recording = load_recording(path)
     report = LiveReport(str(path), tolerance)
     if recording.truncated:
@@ -214,9 +215,13 @@ def _live_check(path: Path, session: zenoh.Session, cell: str, tolerance: float,
             origins[after.origin] = before.origin
 
     collector = _Collector(session, cell, log)
+    publishers = KeyPublishers(session, (sample.key for sample in sources))
     try:
-        time.sleep(0.3)  # let the subscriptions reach the router before the first source goes out
-        report.sent = replay(sources, session.put, speed=speed, should_stop=should_stop, sent_hook=remember,
+        # Once the services' subscriptions have reached this session, the router has also
+        # taken the collector's, declared earlier on the same link: nothing is sent too early.
+        if not publishers.await_subscribers(wait_subscribers_s):
+            report.problems.append(f"no service subscribed to the sources within {wait_subscribers_s:g} s")
+        report.sent = replay(sources, publishers.put, speed=speed, should_stop=should_stop, sent_hook=remember,
                              keep_spacing=True)
         time.sleep(SETTLE_S)
     finally:

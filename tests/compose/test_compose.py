@@ -25,7 +25,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.conftest import free_port
+from tests.conftest import free_port, wait_until_listening
 
 REPO = Path(__file__).resolve().parents[2]
 IMAGE = os.environ.get("HANDOVER_IMAGE", "handover:latest")
@@ -169,7 +169,7 @@ def _check_access(endpoint: str, secrets: Path, observer: tuple[str, ...]) -> No
     flags = ("--connect", endpoint, "--cell", CELL)
     echo = subprocess.Popen([sys.executable, "-m", "services.cli", "echo", key, "--timeout", "4", *flags, *observer],
                             cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(1.0)
+    wait_until_listening(echo)
     assert _cli("pub", key, command, *flags).returncode != 0, "an anonymous session was let in"
     for identity in ("mocap", "observer"):
         assert _cli("pub", key, command, *flags, "--credentials", str(secrets / f"{identity}.cred")).returncode == 0

@@ -56,13 +56,12 @@ def test_echo_shows_what_a_foreign_program_publishes(cell):
 
 
 def test_echo_reports_undecodable_messages_on_stderr_and_goes_on(cell):
-    echo = cell.cli_background("echo", f"handover/{cell.cell}/**", "--count", "1", "--timeout", "15")
-    time.sleep(1.5)
+    echo = cell.echo(f"handover/{cell.cell}/**", "--count", "1", "--timeout", "30")
     bad = cell.cli("pub", f"handover/{cell.cell}/plan/hands", '{"left": [0,0,0]}')
     assert bad.returncode == 2
     good = cell.cli("pub", f"handover/{cell.cell}/mocap/receiver", '{"left": [1,0,1], "right": [1,0.3,1]}')
-    assert good.returncode == 0, good.stderr
-    out, err = echo.communicate(timeout=20)
+    assert good.returncode == 0 and "no subscriber" not in good.stderr, good.stderr
+    out, err = echo.communicate(timeout=40)
     assert echo.returncode == 0, err
     assert json.loads(out)["payload"]["right"] == [1.0, 0.3, 1.0]
 
@@ -103,6 +102,15 @@ def test_list_shows_live_services_and_their_counters(cell):
     assert listing["cell"] == cell.cell
     assert listing["services"]["probe"]["published"] == 5
     assert listing["services"]["probe"]["dropped_invalid"] == 0
+
+
+def test_pub_says_when_nobody_listens_and_sends_anyway(cell):
+    key = f"handover/{cell.cell}/mocap/receiver"
+    started = time.monotonic()
+    lonely = cell.cli("pub", key, '{"left": [1,0,1], "right": [1,0.3,1]}', "--wait-subscribers", "0.5")
+    assert lonely.returncode == 0, lonely.stderr
+    assert f"handover pub: no subscriber of {key} after 0.5 s; sending anyway" in lonely.stderr
+    assert time.monotonic() - started >= 0.5
 
 
 def test_tools_fail_fast_with_a_clear_error_when_no_router_listens():

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import signal
+import statistics
 import time
 
 import msgpack
@@ -60,16 +61,18 @@ def test_replay_republishes_with_original_spacing_and_fresh_stamps(cell, tmp_pat
     log.close()
     assert summarize(out).messages == 10
 
-    echo = cell.cli_background("echo", key, "--count", "10", "--timeout", "20")
-    time.sleep(1.5)
+    echo = cell.echo(key, "--count", "10", "--timeout", "30")
     replayed = cell.cli("replay", str(out), "--json")
     assert replayed.returncode == 0, replayed.stderr
     assert json.loads(replayed.stdout)["sent"] == 10
-    out_lines, err = echo.communicate(timeout=25)
+    out_lines, err = echo.communicate(timeout=40)
     messages = [json.loads(line)["payload"] for line in out_lines.splitlines()]
-    assert [m["seq"] for m in messages] == list(range(10))
+    assert [m["seq"] for m in messages] == list(range(10)), err
+    # the log's 50 ms spacing: the replay keeps its schedule, so a message sent late (a
+    # loaded machine) is followed by a short gap, and the median is what it kept
     gaps = [b["stamp"] - a["stamp"] for a, b in zip(messages, messages[1:])]
-    assert all(0.03 < gap < 0.2 for gap in gaps), gaps
+    assert all(gap >= 0 for gap in gaps) and 0.04 < statistics.median(gaps) < 0.08, gaps
+    assert 0.3 < messages[-1]["stamp"] - messages[0]["stamp"] < 2.0, gaps
     assert abs(messages[-1]["stamp"] - time.time()) < 10.0
 
 
