@@ -27,6 +27,7 @@ robot:                   # the bimanual mount; IK and simulator build the same m
   base_height_m: 1.45    # arms hang from a shoulder bar at this height
   base_spacing_m: 0.5    # distance between the two arm bases along y
   base_x_m: 0.0
+  left_base_rpy_rad: [3.141592653589793, 0.35, 0.0]  # hung (roll pi), tilted 0.35 rad away from the receiver
   collision: primitive   # primitive (spheres/cylinders) or mesh
   model: panda           # panda or fr3: the arms' joint limits (shared/robot/franka_limits.py)
 

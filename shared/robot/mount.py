@@ -25,7 +25,10 @@ class MountConfig:
     base_height_m: height of each arm's link0 origin above the floor.
     base_spacing_m: distance along y between the two bases (left at +y/2).
     left_base_rpy_rad: URDF roll-pitch-yaw (fixed axes X, Y, Z) of the left base;
-        the right base uses the mirror image. (pi, 0, 0) hangs the arm from above.
+        the right base uses the mirror image. (pi, 0, 0) hangs the arm straight down;
+        the default's pitch of 0.35 rad tilts the hung base away from the receiver, which
+        keeps the shoulders clear of their speed limits on the high reach to a tall
+        person (docs/robot.md, "Why the hung bases are tilted").
     collision: "primitive" (spheres/cylinders, fast and robust distances) or
         "mesh" (the wheel's collision STL meshes).
     model: the arms, "panda" or "fr3": same kinematics, different joint limits
@@ -36,7 +39,7 @@ class MountConfig:
     base_height_m: float = 1.45
     base_spacing_m: float = 0.5
     base_x_m: float = 0.0
-    left_base_rpy_rad: tuple[float, float, float] = (math.pi, 0.0, 0.0)
+    left_base_rpy_rad: tuple[float, float, float] = (math.pi, 0.35, 0.0)
     left_prefix: str = "left_"
     right_prefix: str = "right_"
     collision: str = "primitive"

@@ -1,8 +1,10 @@
-"""A human-like rest posture for the default (inverted, shoulder-bar) mount.
+"""A human-like rest posture for the default mount (hung from a shoulder bar, tilted 0.35 rad).
 
 Found offline by minimising, per arm, TCP error to (0.40, +-0.18, 0.95) m, the
 approach (TCP z) axis pointing at the other hand, a low and outward elbow and
-distance to joint-range centres, from 30 random starts (L-BFGS-B; see docs/robot.md).
+distance to joint-range centres, from the old rest posture and 30 random starts
+(L-BFGS-B; see docs/robot.md). With the tilt the shoulder sits on the other side of
+joint 2's zero (j2 +0.64), clear of the alignment of joints 1 and 3 at j2 = 0.
 The right arm is the mirror image: in a Panda mirrored through the xz-plane the odd
 joints (1, 3, 5, 7) change sign and the even ones keep it.
 """
@@ -11,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-REST_LEFT_RAD = (0.783, -0.656, -0.972, -2.428, 1.054, 1.707, 0.0)
+REST_LEFT_RAD = (-1.29, 0.643, 1.162, -2.073, 0.991, 1.801, 0.0)
 _MIRROR_SIGNS = np.array([-1.0, 1.0, -1.0, 1.0, -1.0, 1.0, -1.0])
 
 

@@ -38,13 +38,19 @@ def _relative_rotation_deg(ik: BimanualIK, q: np.ndarray, R_ref: np.ndarray) -> 
     return float(np.degrees(np.arccos(np.clip((np.trace(R @ R_ref.T) - 1) / 2, -1, 1))))
 
 
-def test_reaches_fk_targets_within_a_millimetre(ik: BimanualIK) -> None:
+def test_reaches_facing_hand_targets_within_a_millimetre(ik: BimanualIK) -> None:
+    """Targets as the planners send them: the two hands facing each other along the grip
+    vector, here the rest hands moved together by ~8 cm and apart by ~2 cm. (The forward
+    kinematics of a random posture is no such target: its approach axes need not face, and
+    4-6 of 40 such targets near rest ended 1.2-2.9 mm off at a joint limit, with the
+    untilted mount too.)"""
     rng = np.random.default_rng(1)
     rest = np.array(ik.config.rest_posture_rad)
+    rest_left, rest_right = ik.tcp_positions(rest)
     for _ in range(6):
         ik.reset()
-        q_goal = np.clip(rest + rng.normal(0, 0.3, 14), ik.limits.lower, ik.limits.upper)
-        left, right = ik.tcp_positions(q_goal)
+        shift = rng.normal(0.0, 0.08, 3)
+        left, right = rest_left + shift + rng.normal(0.0, 0.02, 3), rest_right + shift + rng.normal(0.0, 0.02, 3)
         q = rest.copy()
         for _ in range(150):
             res = ik.step(left, right, left - right, q, DT_S)
@@ -122,8 +128,10 @@ def test_teleported_arm_moves_the_command_at_bounded_speed_and_reset_follows(ik:
 
 
 def _diagonal_hold(ik: BimanualIK) -> tuple[list[np.ndarray], np.ndarray, float]:
-    """Hold at rest, then carry the grip (constant vector) 25 cm forward, 5 cm left and 20 cm down at
-    0.2 m/s, commands fed back as the measured q (perfect servos)."""
+    """Hold at rest, then carry the grip (constant vector) 15 cm forward, 5 cm left and 20 cm down at
+    0.2 m/s, commands fed back as the measured q (perfect servos). It was 25 cm forward before
+    the bases were tilted, which now ends beyond the arms' reach at that height (x 0.60 m at
+    z 0.75 m, docs/robot.md): stretched arms cannot keep both hold tasks."""
     q = np.array(ik.config.rest_posture_rad)
     ik.hold(q)
     left0, right0 = ik.tcp_positions(q)
@@ -132,7 +140,7 @@ def _diagonal_hold(ik: BimanualIK) -> tuple[list[np.ndarray], np.ndarray, float]
     qs = []
     steps = 160
     for k in range(1, steps + 40):
-        shift = np.array([0.25, 0.05, -0.2]) * min(k / steps, 1.0)
+        shift = np.array([0.15, 0.05, -0.2]) * min(k / steps, 1.0)
         q = ik.step(left0 + shift, right0 + shift, grip, q, DT_S).q
         qs.append(q)
     return qs, R0, float(np.linalg.norm(grip))
