@@ -40,14 +40,14 @@ def test_closed_loop_handovers_succeed_without_drops(tmp_path, controller, heigh
 # The human givers' pace: peak hand speed while holding over theirs (0.51 m/s, model card),
 # the median over the handovers; issue 9's target is 0.8 at both heights. Over 10 handovers
 # (what this test runs) against receivers paced like the data's (start 0.57 s, peak 0.98 m/s)
-# it measured 0.91-0.95 at 1.55 m and 0.71-0.81 at 1.95 m (four runs): there the arms trail
-# a plan that peaks at a human 0.45-0.52 m/s (joints near their speed limits on the high
-# reach, docs/robot.md), so 1.95 m keeps the guard of before; against the old, slower
-# receivers it was 0.85-0.91. It scatters by about +-0.07 between runs.
-HUMAN_PACE = {1.55: 0.8, 1.95: 0.6}
+# it measured 1.02 at both heights with the bases tilted 0.35 rad (0.97-1.08 in eight runs of
+# nearby set-ups: the old rest posture, other holding postures); before the tilt the tall
+# receiver's reach folded the arms into their speed limits and 1.95 m got 0.69-0.81
+# (docs/robot.md). It scatters by about +-0.07 between runs.
+HUMAN_PACE = 0.8
 
 
-@pytest.mark.parametrize("height_m", sorted(HUMAN_PACE))
+@pytest.mark.parametrize("height_m", [1.55, 1.95])
 def test_hsmm_hands_over_at_a_human_givers_pace(tmp_path, height_m):
     result = run_cli(
         "demo", "--handovers", "10", "--controller", "hsmm", "--receiver-height", str(height_m),
@@ -63,11 +63,11 @@ def test_hsmm_hands_over_at_a_human_givers_pace(tmp_path, height_m):
     # the synthetic receivers themselves reach like the data's people (measured 1.17)
     assert 0.75 <= likeness["receiver_peak_speed_ratio"] <= 1.35, likeness
     # The pace is on the simulator's clock, which the receiver follows (mocap.clock: sim), so
-    # a machine that cannot keep real time slows person and arms alike: 0.95 at 1.55 m and
-    # 0.71-0.77 at 1.95 m with the simulator at 0.62-0.80x real time, as where it keeps up.
+    # a machine that cannot keep real time slows person and arms alike (the figures above:
+    # the simulator at 0.81-0.91x real time).
     assert summary["mocap_clock"] == "sim"
     real_time = summary["sim_real_time_factor"]
-    assert likeness["peak_speed_ratio"] >= HUMAN_PACE[height_m], (likeness, f"sim at {real_time:.2f}x real time")
+    assert likeness["peak_speed_ratio"] >= HUMAN_PACE, (likeness, f"sim at {real_time:.2f}x real time")
 
 
 def test_demo_records_an_mcap_that_info_can_read(tmp_path):
