@@ -8,7 +8,6 @@ Skips, saying why, only where no Chromium is installed (.ci/run installs Debian'
 from __future__ import annotations
 
 import signal
-import threading
 import time
 
 import numpy as np
@@ -71,27 +70,33 @@ def arm_pixels_near(mask: np.ndarray, point: np.ndarray, radius_px: int = 45) ->
 
 
 class LatestState:
-    """The newest robot/state of the cell, from a subscriber in the test process."""
+    """The newest robot/state of the cell, from a subscriber in the test process.
+
+    A ring channel of one, read from the test's own thread: no Python callback runs in
+    this session. Twice in CI this test hung for an hour between two screenshots, while it
+    published robot commands from the session whose callback subscriber took the states."""
 
     def __init__(self, session, cell: str) -> None:
-        self.state: RobotState | None = None
-        self._lock = threading.Lock()
-        self._sub = session.declare_subscriber(f"handover/{cell}/robot/state", self._on)
+        import zenoh
 
-    def _on(self, sample) -> None:
-        with self._lock:
-            self.state = decode(RobotState, sample.payload.to_bytes())
+        self.state: RobotState | None = None
+        self._sub = session.declare_subscriber(f"handover/{cell}/robot/state", zenoh.handlers.RingChannel(1))
 
     def close(self) -> None:
         self._sub.undeclare()
 
     def wait(self) -> RobotState:
+        """The newest state (received within the last 60 s, else the test fails)."""
         deadline = time.monotonic() + 60
-        while self.state is None:
-            assert time.monotonic() < deadline, "no robot/state"
-            time.sleep(0.1)
-        with self._lock:
-            return self.state
+        while True:
+            sample = self._sub.try_recv()
+            if sample is not None:
+                self.state = decode(RobotState, sample.payload.to_bytes())
+            if self.state is not None and sample is None:
+                return self.state
+            if sample is None:
+                assert time.monotonic() < deadline, "no robot/state"
+                time.sleep(0.05)
 
 
 @pytest.mark.skipif(find_browser() is None, reason="no Chromium installed (Debian package `chromium`)")
