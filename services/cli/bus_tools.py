@@ -11,7 +11,7 @@ import json
 import queue
 import sys
 import time
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from shared.config import add_config_args, config_from_args
 from shared.contract import (
@@ -25,6 +25,9 @@ from shared.contract.keys import ALIVE, ROOT
 from shared.contract.trace import stage_latencies
 from services.cli.latency import TracedCommands, print_stage_table
 from shared.errors import ContractError
+
+if TYPE_CHECKING:
+    from shared.bus import KeyPublishers
 
 
 def add_commands(subparsers: argparse._SubParsersAction) -> None:
@@ -56,8 +59,8 @@ def add_subscriber_wait(parser: argparse.ArgumentParser) -> None:
                         help="wait up to S s for a subscriber before sending (default 3; 0: send at once)")
 
 
-def wait_for_listeners(publishers, wait_s: float, tool: str) -> None:
-    """Wait for a subscriber of any of ``publishers`` (a ``KeyPublishers``); if none comes
+def wait_for_listeners(publishers: KeyPublishers, wait_s: float, tool: str) -> None:
+    """Wait for a subscriber of any of ``publishers``; if none comes
     within ``wait_s``, say so on stderr, since a wrong key or cell is the likely cause, and
     let the caller send anyway."""
     if not publishers.await_subscribers(wait_s):

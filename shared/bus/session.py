@@ -123,10 +123,9 @@ def _check_endpoint(endpoint: str) -> None:
         raise ConfigError(f"invalid endpoint {endpoint!r}; expected e.g. tcp/127.0.0.1:7447")
 
 
-
 class KeyPublishers:
     """One Zenoh publisher per key, declared before anything is sent, for the tools that
-    publish (``pub``, ``replay``): they can then wait for someone to listen.
+    publish (``pub``, ``replay``, the live check): they can then wait for someone to listen.
 
     A session learns of the subscribers it can reach only some time after it opens (more
     than a second on a loaded machine), and what it puts before then goes nowhere: a tool
