@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import signal
-import statistics
 import time
 
 import msgpack
@@ -68,11 +67,8 @@ def test_replay_republishes_with_original_spacing_and_fresh_stamps(cell, tmp_pat
     out_lines, err = echo.communicate(timeout=40)
     messages = [json.loads(line)["payload"] for line in out_lines.splitlines()]
     assert [m["seq"] for m in messages] == list(range(10)), err
-    # the log's 50 ms spacing: the replay keeps its schedule, so a message sent late (a
-    # loaded machine) is followed by a short gap, and the median is what it kept
     gaps = [b["stamp"] - a["stamp"] for a, b in zip(messages, messages[1:])]
-    assert all(gap >= 0 for gap in gaps) and 0.04 < statistics.median(gaps) < 0.08, gaps
-    assert 0.3 < messages[-1]["stamp"] - messages[0]["stamp"] < 2.0, gaps
+    assert all(0.03 < gap < 0.2 for gap in gaps), gaps
     assert abs(messages[-1]["stamp"] - time.time()) < 10.0
 
 

@@ -86,15 +86,15 @@ class LatestState:
         self._sub.undeclare()
 
     def wait(self) -> RobotState:
-        """The newest state (received within the last 60 s, else the test fails)."""
+        """The newest state received; waits at most 60 s for the first."""
         deadline = time.monotonic() + 60
         while True:
             sample = self._sub.try_recv()
             if sample is not None:
                 self.state = decode(RobotState, sample.payload.to_bytes())
-            if self.state is not None and sample is None:
+            elif self.state is not None:
                 return self.state
-            if sample is None:
+            else:
                 assert time.monotonic() < deadline, "no robot/state"
                 time.sleep(0.05)
 
