@@ -88,7 +88,7 @@ class ReceiverParams:
     approach_speed_m_s: float = 0.55
     hesitation_s: float = 0.53
     mid_reach_pause_s: float = 0.0
-    standing_distance_m: float = 0.95
+    standing_distance_m: float = 1.02
     lateral_offset_m: float = 0.0
     handedness: float = 0.0
     pause_between_s: float = 1.0
@@ -142,14 +142,18 @@ class ReceiverRanges:
     5 cm/s about 0.04 s after it starts, hence the hesitation below), 0.3 s after the giver,
     and cover their 0.38 m at 0.55 m/s from then to the transfer (0.42-0.70 m/s), peaking at
     0.98 m/s (0.75-1.35). A reach is one smooth movement: the mid-reach pause (a two-step
-    staircase) is drawn only when a range for it is asked for."""
+    staircase) is drawn only when a range for it is asked for. Standing distance: their hands
+    rest 0.87-1.01 m (median 0.94) in front of the giver's frame, whose hands start 0.21 m out
+    (markers; the robot's TCPs hold at 0.29 m, the markers' 7 cm holding offset ahead of them),
+    and a receiver's rest hands are 0.08 m before its shoulder line. Closer, as 0.85-1.0 m was,
+    the pair had 0.2 m less to close than people did and the handover came 0.25 s early."""
 
     height_m: tuple[float, float] = (1.55, 1.95)
     span_to_height: tuple[float, float] = (0.97, 1.05)
     approach_speed_m_s: tuple[float, float] = (0.42, 0.70)
     hesitation_s: tuple[float, float] = (0.43, 0.63)
     mid_reach_pause_s: tuple[float, float] = (0.0, 0.0)
-    standing_distance_m: tuple[float, float] = (0.85, 1.0)
+    standing_distance_m: tuple[float, float] = (0.95, 1.09)
     lateral_offset_m: tuple[float, float] = (-0.05, 0.05)
     handedness: tuple[float, float] = (-1.0, 1.0)
 

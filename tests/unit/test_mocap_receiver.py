@@ -233,3 +233,21 @@ def test_varied_receivers_reach_like_the_datasets_receivers() -> None:
         robot_side = np.median([measure(t) for t in synthetic])
         assert abs(robot_side - human) <= tolerance * (human if measure is receiver_peak_speed_mps else 1.0), (
             measure.__name__, robot_side, human)
+
+
+def test_varied_receivers_rest_their_hands_where_the_datasets_receivers_do() -> None:
+    """Issue 9: the distance a handover closes starts where the people of data/demos rest
+    their hands (x, in front of the giver's frame). Nearer, the loop's reach took 0.8 of the
+    data's time with everything else alike."""
+    from pathlib import Path
+
+    from shared.data import load_dataset
+    from shared.mocap.receiver_body import ReceiverBody
+
+    demos, _ = load_dataset(Path(__file__).resolve().parents[2] / "data" / "demos")
+    people = np.array([0.5 * (d.receiver_left[0, 0] + d.receiver_right[0, 0]) for d in demos])
+    bodies = [ReceiverBody(p) for p in varied_receiver_params(seed=3, count=200)]
+    synthetic = np.array([0.5 * (b.rest_left[0] + b.rest_right[0]) for b in bodies])
+    np.testing.assert_allclose(np.percentile(synthetic, [10, 50, 90]), np.percentile(people, [10, 50, 90]), atol=0.03)
+    assert abs(0.5 * (ReceiverBody(ReceiverParams()).rest_left[0] + ReceiverBody(ReceiverParams()).rest_right[0])
+               - np.median(people)) <= 0.01
