@@ -45,10 +45,11 @@ class HsmmPlanner(IntegratingPlanner):
     whose giver hands are markers.
 
     ``meeting_height``: while the robot holds the object and the input gives the receiver's
-    stature, the hands also rise or sink to the model's ``meeting_height`` for that receiver
-    as the gap to the coupling's target closes (``shared.planning.meeting_height``): GMR,
-    taught by one pair, lifts by that pair's amount whoever the receiver is. Off, or without
-    a stature or a learnt ratio, the height is GMR's and the coupling's.
+    stature, the hands also rise or sink to the model's ``meeting_height`` for that receiver,
+    and move sideways to the receiver's hands, as the gap to the coupling's target closes
+    (``shared.planning.meeting_height``): GMR, taught by one pair, lifts by that pair's amount
+    whoever the receiver is, and hardly steers sideways. Off, or without a stature or a
+    learnt ratio, the height and the side are GMR's and the coupling's.
     """
 
     def __init__(self, model: TrainedModel, rate_hz: float | None = None, max_speed_mps: float = 1.2, *,
@@ -98,9 +99,12 @@ class HsmmPlanner(IntegratingPlanner):
             if self._meeting is not None and height_m is not None:
                 centre = [0.5 * (a + b) for a, b in zip(plan[:3], plan[3:])]
                 meeting = [0.5 * (a + b) for a, b in zip(targets[:3], targets[3:])]
-                # in transfer the coupling owns the hands: both hold, the receiver's hands set the height
-                rise = (1.0 - float(phase[TRANSFER])) * self._meeting.z_velocity(centre, meeting, height_m)
-                v[2] += rise  # v is this step's own array (GMR's product or the coupling's)
+                # in transfer the coupling owns the hands: both hold, the receiver's hands set the place
+                fade = 1.0 - float(phase[TRANSFER])
+                side, rise = (fade * u for u in self._meeting.velocities(centre, meeting, height_m))
+                v[1] += side  # v is this step's own array (GMR's product or the coupling's)
+                v[4] += side
+                v[2] += rise
                 v[5] += rise
         return self._clamp(v[:3]), self._clamp(v[3:]), phase
 

@@ -1,4 +1,5 @@
-"""The meeting-height climb: shared by the horizontal gap's progress, monotone, done when met."""
+"""The meeting-height climb and the sideways move to the receiver: shared by the horizontal
+gap's progress, monotone, done when met."""
 
 from __future__ import annotations
 
@@ -17,7 +18,7 @@ def _climb(gaps_m: np.ndarray, height_m: float = 1.1, start_z_m: float = 1.0) ->
     z = start_z_m
     heights = []
     for gap in gaps_m:
-        z += climb.z_velocity([0.0, 0.0, z], [float(gap), 0.0], height_m) / RATE_HZ
+        z += climb.velocities([0.0, 0.0, z], [float(gap), 0.0], height_m)[1] / RATE_HZ
         heights.append(z)
     return np.array(heights)
 
@@ -51,10 +52,30 @@ def test_met_hands_and_a_growing_gap_add_nothing() -> None:
 
 def test_reset_starts_a_new_handover() -> None:
     climb = MeetingHeight(RATE_HZ)
-    climb.z_velocity([0.0, 0.0, 1.0], [0.4, 0.0], 1.1)
-    climb.z_velocity([0.0, 0.0, 1.0], [0.2, 0.0], 1.1)
+    climb.velocities([0.0, 0.0, 1.0], [0.4, 0.0], 1.1)
+    climb.velocities([0.0, 0.0, 1.0], [0.2, 0.0], 1.1)
     assert climb.progress > 0.4
     climb.reset()
     assert climb.progress == 0.0
     with pytest.raises(ValueError, match="rate_hz"):
         MeetingHeight(0.0)
+
+
+def test_the_hands_reach_the_receivers_side_when_they_reach_the_receiver() -> None:
+    """Sideways, the hands close the same share of their offset as of the gap: half-way there,
+    half the offset is gone; met, all of it, and a receiver straight ahead adds nothing."""
+    climb = MeetingHeight(RATE_HZ)
+    x, y = 0.0, 0.0
+    ys = []
+    for meeting_x in np.linspace(0.6, 0.45, 60):  # the receiver comes 0.15 m closer meanwhile
+        x += (meeting_x - x) * 0.05  # GMR's approach, on its own timing
+        vy, _ = climb.velocities([x, y, 1.0], [float(meeting_x), -0.05], 1.0)
+        y += vy / RATE_HZ
+        ys.append((climb.progress, y))
+    progress, side = np.array(ys).T
+    assert np.all(np.diff(side) <= 0.0)  # only ever toward the receiver's side
+    # each step's share applies to the offset left, which includes the gap's own sideways part
+    np.testing.assert_allclose(side, -0.05 * progress, atol=0.004)
+    assert progress[-1] > 0.9 and side[-1] < -0.045
+    straight = MeetingHeight(RATE_HZ)
+    assert all(straight.velocities([x, 0.0, 1.0], [0.6, 0.0], 1.0)[0] == 0.0 for x in np.linspace(0.0, 0.5, 10))

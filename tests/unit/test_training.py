@@ -70,7 +70,8 @@ def test_hsmm_arrives_where_the_human_giver_hands_over(trained) -> None:  # type
 
 
 def test_transfer_coupling_is_what_makes_it_arrive(trained) -> None:  # type: ignore[no-untyped-def]
-    """Without the coupling the same model reaches open loop and misses most transfer points."""
+    """Without the coupling and the meeting point (which steers toward the receiver's side and
+    height as the gap closes) the same model reaches open loop and misses most transfer points."""
     _, path = trained
     model = load_model(path)
     demos, _ = load_dataset(DEMOS, pairs=("P09_P10", "P11_P12"))
@@ -86,7 +87,7 @@ def test_transfer_coupling_is_what_makes_it_arrive(trained) -> None:  # type: ig
         return float(np.mean(hits))
 
     assert arrived(HsmmPlanner(model)) >= 0.9
-    assert arrived(HsmmPlanner(model, transfer_coupling_s=None)) <= 0.5
+    assert arrived(HsmmPlanner(model, transfer_coupling_s=None, meeting_height=False)) <= 0.5
 
 
 def test_planner_at_another_rate_and_with_missing_data(trained) -> None:  # type: ignore[no-untyped-def]
