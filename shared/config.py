@@ -12,6 +12,7 @@ import argparse
 import copy
 import dataclasses
 import os
+import re
 import types
 import typing
 from pathlib import Path
@@ -20,6 +21,29 @@ from typing import Any, TypeVar
 import yaml
 
 from shared.errors import ConfigError
+
+class _Loader(yaml.SafeLoader):
+    """PyYAML's safe loader reading ``1e-6`` as a number. It follows YAML 1.1, whose float
+    needs a dot (``1.0e-6``), so ``--set ik.posture_weight=1e-6`` arrived as a string and the
+    service refused it; YAML 1.2 and every user read it as the float."""
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float", re.compile(r"^[-+]?[0-9][0-9_]*(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"), list("-+0123456789"))
+
+
+def parse_yaml(text: str) -> Any:
+    """One YAML document, with exponents without a dot read as floats (see ``_Loader``)."""
+    return yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
+
+
+def parse_override(override: str) -> tuple[str, Any]:
+    """``KEY=VALUE`` of a ``--set`` flag: the dotted key and the value read as YAML."""
+    key, separator, value = override.partition("=")
+    if not separator or not key:
+        raise ConfigError(f"--set expects KEY=VALUE, got {override!r}")
+    return key.strip(), parse_yaml(value)
+
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_CONFIG_FILE = REPO_ROOT / "config" / "handover.yaml"
@@ -87,10 +111,7 @@ def load_config(
     if credentials:
         set_dotted(tree, "bus.credentials", credentials)
     for override in overrides:
-        key, separator, value = override.partition("=")
-        if not separator or not key:
-            raise ConfigError(f"--set expects KEY=VALUE, got {override!r}")
-        set_dotted(tree, key.strip(), yaml.safe_load(value))
+        set_dotted(tree, *parse_override(override))
     return tree
 
 
@@ -112,7 +133,7 @@ def read_yaml(path: Path) -> dict[str, Any]:
     except OSError as error:
         raise ConfigError(f"cannot read configuration {path}: {error.strerror}") from None
     try:
-        tree = yaml.safe_load(text) or {}
+        tree = parse_yaml(text) or {}
     except yaml.YAMLError as error:
         raise ConfigError(f"configuration {path} is not valid YAML: {error}") from None
     if not isinstance(tree, dict):

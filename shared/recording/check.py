@@ -24,12 +24,11 @@ from pathlib import Path
 from typing import Any
 
 import msgpack
-import yaml
 
-from shared.config import set_dotted
+from shared.config import parse_override, set_dotted
 from shared.contract import SCHEMA_VERSION, Message, decode_for_key
 from shared.contract.codec import unpack_map
-from shared.errors import ConfigError, ContractError, HandoverError
+from shared.errors import ContractError, HandoverError
 from shared.recording.compare import DiffStats
 from shared.recording.provenance import (
     RECORDING_METADATA,
@@ -154,7 +153,7 @@ class _Trees:
 
     def __init__(self, metadata: dict[str, dict[str, str]], overrides: Sequence[str], problems: list[str]) -> None:
         self._problems = problems
-        self._overrides = [self._parse(override) for override in overrides]
+        self._overrides = [parse_override(override) for override in overrides]
         self._by_service: dict[str, Provenance] = {}
         self._fallback: Provenance | None = None
         for name, record in metadata.items():
@@ -173,13 +172,6 @@ class _Trees:
                 self._by_service.setdefault(service, provenance)
         self._warned: set[str] = set()
         self._warned_files: set[tuple[str, str]] = set()
-
-    @staticmethod
-    def _parse(override: str) -> tuple[str, Any]:
-        key, separator, value = override.partition("=")
-        if not separator or not key:
-            raise ConfigError(f"--set expects KEY=VALUE, got {override!r}")
-        return key.strip(), yaml.safe_load(value)
 
     def tree(self, service: str) -> dict[str, Any] | None:
         provenance = self._by_service.get(service)
