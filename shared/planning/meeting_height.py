@@ -25,8 +25,8 @@ up to 6 cm) to the side of that place. GMR, fed the receiver's hands relative to
 giver's, hardly steers sideways, and the transfer coupling only does once both hold; by
 then a replayed person had taken the object 4-5 cm to the side of where their giver
 brought it. Offline (held-out pairs) RMSE 0.063 -> 0.062 m, DTW 0.030 -> 0.028 m, arrival
-error 0.21 -> 0.18 s; in the loop the worst replayed take went from 1.47-1.49x to
-1.37-1.43x its offline RMSE (docs/learning.md).
+error 0.21 -> 0.18 s; in the loop the replayed P09_P10 laptop take, whose giver moved 6 cm
+sideways, went from 1.47-1.49x to 1.37-1.43x its offline RMSE (docs/learning.md).
 """
 
 from __future__ import annotations
