@@ -1,11 +1,11 @@
 """The demo end to end: how human-like, how safe and how fast, HSMM and baseline side by side.
 
 Runs ``handover demo`` for each controller on the same seeded, varied receivers (1.55-1.95 m),
-one after the other on this machine, and then ``handover demo --receiver-demo`` once per
-held-out take of the shipped demonstrations (a recorded person reaches, the synthetic
-receiver takes hold): the robot's physical hand path against that take's human giver,
+one after the other on this machine, and then ``handover demo --receiver-demo`` for each
+held-out take of the shipped demonstrations, three times each (a recorded person reaches,
+the synthetic receiver takes hold): the robot's physical hand path against that take's human giver,
 beside the offline ``eval`` RMSE of the same take. Writes bench/results/demo.json.
-Usage: python bench/bench_demo.py [--handovers 20] [--skip-replay]
+Usage: python bench/bench_demo.py [--handovers 20] [--skip-replay] [--replay-repeats 3]
 """
 
 from __future__ import annotations
@@ -63,17 +63,28 @@ def held_out_takes() -> list[Path]:
     return sorted(p for pair in HELD_OUT_PAIRS for p in (REPO / "data" / "demos" / pair).rglob("*_double_*.csv*"))
 
 
-def replay_takes() -> dict:
-    """Each held-out take's receiver against the HSMM: path RMSE / offline RMSE per take."""
+def replay_takes(repeats: int) -> dict:
+    """Each held-out take's receiver against the HSMM, ``repeats`` times: path RMSE / offline
+    RMSE per replay. Repeated because one replay is a draw: the pipeline runs on the wall
+    clock and the arms on the simulator's, so a late command can slow them, and the
+    best-modelled takes (offline RMSE 0.03-0.045 m) swing by 0.3-0.8x between runs."""
     rows = {}
     for take in held_out_takes():
-        run = run_demo("hsmm", 1, 0, ("--receiver-demo", str(take)))
-        replay = run["replay"]
-        rows[take.name] = {**replay, "succeeded": run["succeeded"],
-                           "rmse_ratio": replay["path_rmse_m"] / replay["offline_rmse_m"]}
-    ratios = [row["rmse_ratio"] for row in rows.values()]
-    return {"takes": rows, "rmse_ratio_max": max(ratios), "rmse_ratio_median": sorted(ratios)[len(ratios) // 2],
-            "within_1_5x": sum(r <= 1.5 for r in ratios), "n_takes": len(ratios)}
+        runs = []
+        for _ in range(repeats):
+            run = run_demo("hsmm", 1, 0, ("--receiver-demo", str(take)))
+            replay = run["replay"]
+            runs.append({**replay, "succeeded": run["succeeded"], "latency_ms": run["latency_ms"],
+                         "rmse_ratio": replay["path_rmse_m"] / replay["offline_rmse_m"]})
+        ratios = sorted(r["rmse_ratio"] for r in runs)
+        rows[take.name] = {"runs": runs, "rmse_ratios": ratios, "rmse_ratio_median": ratios[len(ratios) // 2],
+                           "within_1_5x": sum(r <= 1.5 for r in ratios),
+                           "succeeded": sum(r["succeeded"] for r in runs)}
+    every = sorted(r for row in rows.values() for r in row["rmse_ratios"])
+    return {"takes": rows, "repeats": repeats, "n_takes": len(rows), "replays": len(every),
+            "within_1_5x": sum(row["within_1_5x"] for row in rows.values()),
+            "takes_always_within_1_5x": sum(row["within_1_5x"] == repeats for row in rows.values()),
+            "rmse_ratio_max": every[-1], "rmse_ratio_median": every[len(every) // 2]}
 
 
 def main() -> None:
@@ -81,6 +92,7 @@ def main() -> None:
     parser.add_argument("--handovers", type=int, default=20)
     parser.add_argument("--seed", type=int, default=7)
     parser.add_argument("--skip-replay", action="store_true", help="only the varied receivers")
+    parser.add_argument("--replay-repeats", type=int, default=3, help="replays of each held-out take (default 3)")
     args = parser.parse_args()
     results: dict = {
         "handovers_per_controller": args.handovers,
@@ -88,7 +100,7 @@ def main() -> None:
         "controllers": {c: run_demo(c, args.handovers, args.seed) for c in ("hsmm", "baseline")},
     }
     if not args.skip_replay:
-        results["replay_held_out"] = replay_takes()
+        results["replay_held_out"] = replay_takes(args.replay_repeats)
     write_results("demo", results)
     print(json.dumps(results, indent=2))
 

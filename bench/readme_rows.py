@@ -138,13 +138,15 @@ def demo_replay() -> str:
     replay = _load("demo").get("replay_held_out")
     if not replay:
         return "| each held-out take's receiver replayed against the HSMM (`--receiver-demo`) | not run | `bench/bench_demo.py` |"
-    worst = ", ".join(f"{name.split('.')[0]} {row['rmse_ratio']:.2f}x" for name, row in replay["takes"].items()
-                      if row["rmse_ratio"] > 1.5)
+    repeats = replay["repeats"]
+    missed = ", ".join(f"{name.split('.')[0]} {'/'.join(f'{r:.2f}' for r in row['rmse_ratios'])}x"
+                       for name, row in replay["takes"].items() if row["within_1_5x"] < repeats)
     handed = sum(row["succeeded"] for row in replay["takes"].values())
-    return (f"| each held-out take's receiver replayed against the HSMM (`--receiver-demo`) | {handed}/{replay['n_takes']} "
-            f"handed over; the robot's physical path against that take's giver (where the object is held) within "
-            f"1.5x the offline eval RMSE on {replay['within_1_5x']} of {replay['n_takes']} takes (median "
-            f"{replay['rmse_ratio_median']:.2f}x{'; ' + worst if worst else ''}) | `bench/bench_demo.py` |")
+    return (f"| each held-out take's receiver replayed against the HSMM (`--receiver-demo`) | "
+            f"{repeats} replays of each: {handed}/{replay['replays']} handed over; the robot's physical path against that take's giver (where the "
+            f"object is held) within 1.5x the offline eval RMSE in {replay['within_1_5x']} of {replay['replays']} "
+            f"replays, in every replay of {replay['takes_always_within_1_5x']} of {replay['n_takes']} takes (median "
+            f"{replay['rmse_ratio_median']:.2f}x{'; not always: ' + missed if missed else ''}) | `bench/bench_demo.py` |")
 
 
 def hsmm_step() -> str:
