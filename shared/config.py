@@ -22,6 +22,7 @@ import yaml
 
 from shared.errors import ConfigError
 
+
 class _Loader(yaml.SafeLoader):
     """PyYAML's safe loader reading ``1e-6`` as a number. It follows YAML 1.1, whose float
     needs a dot (``1.0e-6``), so ``--set ik.posture_weight=1e-6`` arrived as a string and the

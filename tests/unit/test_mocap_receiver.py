@@ -249,5 +249,5 @@ def test_varied_receivers_rest_their_hands_where_the_datasets_receivers_do() -> 
     bodies = [ReceiverBody(p) for p in varied_receiver_params(seed=3, count=200)]
     synthetic = np.array([0.5 * (b.rest_left[0] + b.rest_right[0]) for b in bodies])
     np.testing.assert_allclose(np.percentile(synthetic, [10, 50, 90]), np.percentile(people, [10, 50, 90]), atol=0.03)
-    assert abs(0.5 * (ReceiverBody(ReceiverParams()).rest_left[0] + ReceiverBody(ReceiverParams()).rest_right[0])
-               - np.median(people)) <= 0.01
+    default = ReceiverBody(ReceiverParams())
+    assert abs(0.5 * (default.rest_left[0] + default.rest_right[0]) - np.median(people)) <= 0.01
