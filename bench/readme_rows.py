@@ -143,8 +143,9 @@ def demo_replay() -> str:
                        for name, row in replay["takes"].items() if row["within_1_5x"] < repeats)
     handed = sum(row["succeeded"] for row in replay["takes"].values())
     return (f"| each held-out take's receiver replayed against the HSMM (`--receiver-demo`) | "
-            f"{repeats} replays of each: {handed}/{replay['replays']} handed over; the robot's physical path against that take's giver (where the "
-            f"object is held) within 1.5x the offline eval RMSE in {replay['within_1_5x']} of {replay['replays']} "
+            f"{repeats} replays of each: {handed}/{replay['replays']} handed over; the robot's physical path against "
+            f"that take's giver (where the object is held) within 1.5x the offline eval RMSE in "
+            f"{replay['within_1_5x']} of {replay['replays']} "
             f"replays, in every replay of {replay['takes_always_within_1_5x']} of {replay['n_takes']} takes (median "
             f"{replay['rmse_ratio_median']:.2f}x{'; not always: ' + missed if missed else ''}) | `bench/bench_demo.py` |")
 
