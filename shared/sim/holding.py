@@ -5,7 +5,9 @@ so it needs the robot *already holding* the object: TCPs at ``center +- (0, w/2,
 approach axes pointing at each other and finger axes vertical (so a pinch closes on
 the object's top and bottom faces). Solved per arm by damped least squares on the
 simulator's own kinematics (the generated URDF), starting from the project's rest
-posture. This is a setup helper, not the pipeline's IK.
+posture, then moved along the arm's self-motion (the elbow's swing, which leaves the hold
+as it is) to the posture nearest rest: the one the pipeline's IK, which pulls toward rest,
+keeps. This is a setup helper, not the pipeline's IK.
 """
 
 from __future__ import annotations
@@ -19,12 +21,15 @@ from shared.sim.scene import Scene
 
 _UP = np.array([0.0, 0.0, 1.0])
 _DAMPING = 1e-2
-_MAX_ITERS = 300
+_MAX_ITERS = 1000
 _POSITION_TOL_M = 1e-4
 _AXIS_TOL = 1e-3
 _ACCEPT_POSITION_M = 2e-3
 _ACCEPT_AXIS = 0.05  # |sin| of the remaining axis misalignment (about 3 degrees)
 _J7_SEEDS_RAD = (0.0, 0.5 * np.pi, -0.5 * np.pi)
+_SELF_MOTION_RANK_TOL = 1e-6
+_SELF_MOTION_STEP_RAD = 0.05
+_SETTLED_RAD = 1e-3
 
 
 def _skew(v: np.ndarray) -> np.ndarray:
@@ -51,22 +56,45 @@ def _tcp_task(
     return error, jac
 
 
+def _self_motion(jac: np.ndarray) -> np.ndarray:
+    """(7, n) orthonormal basis of the joint motions that leave the hold unchanged: the
+    directions the task's Jacobian (rank 6: position, approach axis, finger axis) does not see."""
+    _, singular, vt = np.linalg.svd(jac)
+    rank = int(np.sum(singular > _SELF_MOTION_RANK_TOL * singular[0]))
+    return vt[rank:].T
+
+
 def _solve_arm(
-    scene: Scene, data: mujoco.MjData, q_seed: np.ndarray, side: int, target_m: np.ndarray, approach: np.ndarray
+    scene: Scene, data: mujoco.MjData, q_seed: np.ndarray, side: int, target_m: np.ndarray, approach: np.ndarray,
+    *, settle: bool = False,
 ) -> tuple[np.ndarray, float, float]:
-    """Damped least squares for one arm: (q of that arm, position error m, axis error)."""
+    """Damped least squares for one arm, with ``settle`` then along the arm's self-motion
+    toward the rest posture: (q of that arm, position error m, axis error).
+
+    Why the second part: the pipeline's IK pulls every posture toward rest within the hold
+    (its posture task), so a hold that starts elsewhere on the self-motion spends the
+    handover's joint speed on that drift (a folded elbow's joints 1 and 3 turning against
+    each other at over 1 rad/s) instead of on the reach. Started where that pull is spent
+    (the self-motion's step toward rest below ``_SETTLED_RAD``), the IK's first steps move
+    the hands, not the elbow."""
     model, index = scene.model, scene.index
     cols = slice(7 * side, 7 * side + 7)
     dofs = index.arm_dof_adr[cols]
+    rest = rest_posture()[cols]
     q = q_seed.copy()
     for _ in range(_MAX_ITERS):
         data.qpos[index.arm_qpos_adr] = q
         mujoco.mj_kinematics(model, data)
         mujoco.mj_comPos(model, data)
         error, jac = _tcp_task(model, data, index.tcp_bodies[side], target_m, approach, dofs)
-        if np.linalg.norm(error[:3]) < _POSITION_TOL_M and np.linalg.norm(error[3:]) < _AXIS_TOL:
+        basis = _self_motion(jac) if settle else np.zeros((7, 0))
+        toward_rest = basis @ (basis.T @ (rest - q[cols]))
+        on_task = np.linalg.norm(error[:3]) < _POSITION_TOL_M and np.linalg.norm(error[3:]) < _AXIS_TOL
+        if on_task and np.linalg.norm(toward_rest) < _SETTLED_RAD:
             break
         step = jac.T @ np.linalg.solve(jac @ jac.T + _DAMPING**2 * np.eye(9), error)
+        if on_task:  # along the self-motion in small steps, the task re-solved after each
+            step = step + toward_rest * min(1.0, _SELF_MOTION_STEP_RAD / np.linalg.norm(toward_rest))
         q[cols] = np.clip(q[cols] + step, index.arm_lower_rad[cols], index.arm_upper_rad[cols])
     return q[cols], float(np.linalg.norm(error[:3])), float(np.linalg.norm(error[3:]))
 
@@ -93,7 +121,9 @@ def holding_posture(scene: Scene, *, grip_width_m: float, center_m: np.ndarray) 
             if best is None or found[1] + 0.1 * found[2] < best[1] + 0.1 * best[2]:
                 best = found
         assert best is not None
-        q_arm, position_err_m, axis_err = best
+        seed = q.copy()
+        seed[7 * side : 7 * side + 7] = best[0]
+        q_arm, position_err_m, axis_err = _solve_arm(scene, data, seed, side, target, approach, settle=True)
         if position_err_m > _ACCEPT_POSITION_M or axis_err > _ACCEPT_AXIS:
             raise ConfigError(
                 f"no holding posture for grip width {grip_width_m:.3f} m at {center.round(3).tolist()}: "
