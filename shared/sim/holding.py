@@ -99,6 +99,12 @@ def _solve_arm(
     return q[cols], float(np.linalg.norm(error[:3])), float(np.linalg.norm(error[3:]))
 
 
+def _acceptable(solution: tuple[np.ndarray, float, float]) -> bool:
+    """Whether a solved arm holds the object: TCP and axes within the acceptance bounds."""
+    _, position_err_m, axis_err = solution
+    return position_err_m <= _ACCEPT_POSITION_M and axis_err <= _ACCEPT_AXIS
+
+
 def holding_posture(scene: Scene, *, grip_width_m: float, center_m: np.ndarray) -> np.ndarray:
     """q (14,) with the TCPs ``grip_width_m`` apart along y around ``center_m``.
 
@@ -123,8 +129,11 @@ def holding_posture(scene: Scene, *, grip_width_m: float, center_m: np.ndarray) 
         assert best is not None
         seed = q.copy()
         seed[7 * side : 7 * side + 7] = best[0]
-        q_arm, position_err_m, axis_err = _solve_arm(scene, data, seed, side, target, approach, settle=True)
-        if position_err_m > _ACCEPT_POSITION_M or axis_err > _ACCEPT_AXIS:
+        settled = _solve_arm(scene, data, seed, side, target, approach, settle=True)
+        if _acceptable(settled):  # else a joint limit cut the swing short of a hold: keep the plain one
+            best = settled
+        q_arm, position_err_m, axis_err = best
+        if not _acceptable(best):
             raise ConfigError(
                 f"no holding posture for grip width {grip_width_m:.3f} m at {center.round(3).tolist()}: "
                 f"{('left', 'right')[side]} TCP misses by {position_err_m * 1e3:.1f} mm, "
