@@ -87,8 +87,10 @@ def _solve_arm(
         mujoco.mj_kinematics(model, data)
         mujoco.mj_comPos(model, data)
         error, jac = _tcp_task(model, data, index.tcp_bodies[side], target_m, approach, dofs)
-        basis = _self_motion(jac) if settle else np.zeros((7, 0))
-        toward_rest = basis @ (basis.T @ (rest - q[cols]))
+        toward_rest = np.zeros(7)
+        if settle:
+            basis = _self_motion(jac)
+            toward_rest = basis @ (basis.T @ (rest - q[cols]))
         on_task = np.linalg.norm(error[:3]) < _POSITION_TOL_M and np.linalg.norm(error[3:]) < _AXIS_TOL
         if on_task and np.linalg.norm(toward_rest) < _SETTLED_RAD:
             break
