@@ -94,6 +94,8 @@ def main() -> None:
     parser.add_argument("--skip-replay", action="store_true", help="only the varied receivers")
     parser.add_argument("--replay-repeats", type=int, default=3, help="replays of each held-out take (default 3)")
     args = parser.parse_args()
+    if args.replay_repeats < 1:
+        parser.error(f"--replay-repeats must be at least 1, got {args.replay_repeats} (--skip-replay runs none)")
     results: dict = {
         "handovers_per_controller": args.handovers,
         "seed": args.seed,
