@@ -125,6 +125,12 @@ class JointGenerator:
         self._stream_velocity = np.zeros_like(q0)
         self._stream_acceleration = np.zeros_like(q0)
         self._target_acceleration = np.zeros_like(q0)  # of the latest target
+        # Whether those (and ``_braking``) have a non-zero entry, kept beside them: the cycle
+        # asks every millisecond, and a numpy reduction over 14 joints costs 2-4 us each
+        # (several per cycle, next to a 100 us physics step); they change only with a command
+        # or a limit.
+        self._stream_moving = self._stream_accelerating = self._target_accelerating = False
+        self._any_braking = False
         # the last (up to) three commands: (q, slot in the stream, arrival time)
         self._history: list[tuple[np.ndarray, int, float]] = [(q0.copy(), 0, -np.inf)]
         self._slot_zero_s = 0.0
@@ -185,9 +191,12 @@ class JointGenerator:
             self._stream_acceleration = acceleration if steady else self._at_rest
         else:
             self._stream_velocity = self._stream_acceleration = self._at_rest
+        self._stream_moving = bool(np.count_nonzero(self._stream_velocity))
+        self._stream_accelerating = bool(np.count_nonzero(self._stream_acceleration))
         self._command, self._command_s = q, self._slot_s(slot)
         self._commands += 1
         self._braking[:] = False
+        self._any_braking = False
 
     def _slot_s(self, slot: int) -> float:
         return self._slot_zero_s + slot * self._period_s
@@ -212,7 +221,7 @@ class JointGenerator:
             limits = [self._max_velocity - velocity, self._max_velocity + velocity,
                       self._max_acceleration, self._max_jerk]
             # (a target that accelerates along the stream is followed closely: no line to keep)
-            line = None if np.any(self._target_acceleration) else _common_direction(
+            line = None if self._target_accelerating else _common_direction(
                 offset, relative_velocity * self._period_s, relative_acceleration * self._period_s**2)
             if line is not None:
                 straight = _straight_line_limits(line, limits)
@@ -245,22 +254,24 @@ class JointGenerator:
         the arm could not otherwise stop at. With them the key of the frame they move in:
         it changes only when the target's rule does (every cycle while it accelerates)."""
         age_s = time_s - self._command_s
-        fresh = age_s <= self._horizon_s and bool(np.any(self._stream_velocity))  # else: at rest anyway
+        fresh = age_s <= self._horizon_s and self._stream_moving  # else: at rest anyway
         rule: object = fresh
-        self._target_acceleration = self._at_rest
-        if fresh:
+        self._target_acceleration, self._target_accelerating = self._at_rest, False
+        if fresh and self._stream_accelerating:
             a = self._stream_acceleration
             velocity = self._stream_velocity + a * age_s
-            if np.any(np.abs(velocity) > self._stream_velocity_cap):
-                a = self._at_rest  # it would speed past the limit: on at the stream's velocity
-                velocity = self._stream_velocity
-            position = self._command + self._stream_velocity * age_s + 0.5 * a * age_s**2
-            if np.any(a):
-                self._target_acceleration = a
+            if np.count_nonzero(np.abs(velocity) > self._stream_velocity_cap):
+                # it would speed past the limit: on at the stream's velocity
+                position, velocity = self._command + self._stream_velocity * age_s, self._stream_velocity
+            else:
+                position = self._command + self._stream_velocity * age_s + 0.5 * a * age_s**2
+                self._target_acceleration, self._target_accelerating = a, True
                 rule = self._cycles  # the target accelerates: a new frame every cycle
+        elif fresh:
+            position, velocity = self._command + self._stream_velocity * age_s, self._stream_velocity
         else:
             position, velocity = self._command, self._at_rest
-        if not self._braking.any() and self._clear_of_limits(position) and self._clear_of_limits(self._sample.position_rad):
+        if not self._any_braking and self._clear_of_limits(position) and self._clear_of_limits(self._sample.position_rad):
             return (self._commands, rule, self._no_joints, self._no_joints), position, velocity  # the usual case
         return self._guarded_at_limits(rule, position, velocity)
 
@@ -298,13 +309,15 @@ class JointGenerator:
             if braking[j] or at_limit[j]:
                 velocities[j] = accelerations[j] = 0.0
         self._braking, self._braking_at = np.array(braking), np.array(braking_at)
+        self._any_braking = any(braking)
         self._target_acceleration = np.array(accelerations)
+        self._target_accelerating = any(accelerations)
         frame = (self._commands, rule, tuple(at_limit), tuple(braking))
         return frame, np.array(positions), np.array(velocities)
 
     def _clear_of_limits(self, position: np.ndarray) -> bool:
         """Every joint further from both its limits than it could need to stop."""
-        return bool((np.abs(position - self._middle) < self._free_half_range).all())
+        return np.count_nonzero(np.abs(position - self._middle) < self._free_half_range) == position.size
 
 
 def _plan(ruckig: Ruckig, inp: InputParameter, out: OutputParameter, cycle_s: float) -> None:
