@@ -32,20 +32,22 @@ def tcp_poses(mount: MountConfig) -> Callable[[np.ndarray], tuple[np.ndarray, np
 
 def holding_postures(tree: dict[str, Any], mount: MountConfig) -> Callable[[HandoverObject], np.ndarray]:
     """q (14,) in which the hands hold each object as the simulated cell starts it
-    (``sim.hold_center_m``), computed once per object."""
+    (``sim.hold_center_m``, settled toward the IK's rest posture), computed once per object."""
     from shared.config import section
+    from shared.robot.posture import configured_rest_posture
     from shared.sim import SimConfig
     from shared.sim.holding import holding_posture
     from shared.sim.scene import build_scene
 
     sim = dataclasses.replace(section(tree, "sim", SimConfig), mount=dataclasses.replace(mount, collision="mesh"))
+    rest = configured_rest_posture(tree)
     cache: dict[str, np.ndarray] = {}
 
     def posture(obj: HandoverObject) -> np.ndarray:
         if obj.name not in cache:
             scene = build_scene(sim, obj)
             cache[obj.name] = holding_posture(scene, grip_width_m=obj.grip_width_m,
-                                              center_m=np.array(sim.hold_center_m))
+                                              center_m=np.array(sim.hold_center_m), rest_rad=rest)
         return cache[obj.name].copy()
 
     return posture

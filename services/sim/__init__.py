@@ -54,6 +54,7 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
     )
     from shared.episode import EpisodeGate
     from shared.robot import MountConfig
+    from shared.robot.posture import configured_rest_posture
     from shared.runtime import ControlConfig, Ticker, service_node
     from shared.sim import SimConfig, Simulator
     from shared.sim.episode import EpisodeConfig, EpisodeMonitor
@@ -61,7 +62,8 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
 
     mount = dataclasses.replace(section(tree, "robot", MountConfig), collision="mesh")
     period_s = section(tree, "control", ControlConfig).period_s
-    simulator = Simulator(dataclasses.replace(section(tree, "sim", SimConfig), mount=mount, command_period_s=period_s))
+    simulator = Simulator(dataclasses.replace(section(tree, "sim", SimConfig), mount=mount, command_period_s=period_s),
+                          rest_posture_rad=configured_rest_posture(tree))
     episode = section(tree, "episode", EpisodeConfig)
     if args.objects:
         episode = dataclasses.replace(episode, objects=tuple(args.objects.split(",")))

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 
 from shared.errors import ConfigError
 from shared.robot import MountConfig, rest_posture
+from shared.robot.posture import checked_rest_posture
 
 _DEFAULT_REST = tuple(float(v) for v in rest_posture())
 
@@ -77,5 +78,4 @@ class IkConfig:
             raise ConfigError(f"IkConfig.velocity_scale={self.velocity_scale} must be <= 1 (URDF limits)")
         if self.self_collision_trigger_m <= self.self_collision_margin_m:
             raise ConfigError("IkConfig.self_collision_trigger_m must exceed self_collision_margin_m")
-        if len(self.rest_posture_rad) != 14 or not all(math.isfinite(v) for v in self.rest_posture_rad):
-            raise ConfigError(f"IkConfig.rest_posture_rad needs 14 finite angles, got {len(self.rest_posture_rad)}")
+        checked_rest_posture(self.rest_posture_rad, "IkConfig.rest_posture_rad")

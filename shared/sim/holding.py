@@ -7,7 +7,9 @@ the object's top and bottom faces). Solved per arm by damped least squares on th
 simulator's own kinematics (the generated URDF), starting from the project's rest
 posture, then moved along the arm's self-motion (the elbow's swing, which leaves the hold
 as it is) to the posture nearest rest: the one the pipeline's IK, which pulls toward rest,
-keeps. This is a setup helper, not the pipeline's IK.
+keeps. "Rest" is the one the cell's IK is configured with (``ik.rest_posture_rad``, read by
+``shared.robot.posture.configured_rest_posture``), the project's by default. This is a
+setup helper, not the pipeline's IK.
 """
 
 from __future__ import annotations
@@ -66,10 +68,10 @@ def _self_motion(jac: np.ndarray) -> np.ndarray:
 
 def _solve_arm(
     scene: Scene, data: mujoco.MjData, q_seed: np.ndarray, side: int, target_m: np.ndarray, approach: np.ndarray,
-    *, settle: bool = False,
+    *, settle_toward: np.ndarray | None = None,
 ) -> tuple[np.ndarray, float, float]:
-    """Damped least squares for one arm, with ``settle`` then along the arm's self-motion
-    toward the rest posture: (q of that arm, position error m, axis error).
+    """Damped least squares for one arm, with ``settle_toward`` (a rest posture q (14,)) then
+    along the arm's self-motion toward that posture: (q of that arm, position error m, axis error).
 
     Why the second part: the pipeline's IK pulls every posture toward rest within the hold
     (its posture task), so a hold that starts elsewhere on the self-motion spends the
@@ -80,7 +82,6 @@ def _solve_arm(
     model, index = scene.model, scene.index
     cols = slice(7 * side, 7 * side + 7)
     dofs = index.arm_dof_adr[cols]
-    rest = rest_posture()[cols]
     q = q_seed.copy()
     for _ in range(_MAX_ITERS):
         data.qpos[index.arm_qpos_adr] = q
@@ -88,9 +89,9 @@ def _solve_arm(
         mujoco.mj_comPos(model, data)
         error, jac = _tcp_task(model, data, index.tcp_bodies[side], target_m, approach, dofs)
         toward_rest = np.zeros(7)
-        if settle:
+        if settle_toward is not None:
             basis = _self_motion(jac)
-            toward_rest = basis @ (basis.T @ (rest - q[cols]))
+            toward_rest = basis @ (basis.T @ (settle_toward[cols] - q[cols]))
         on_task = np.linalg.norm(error[:3]) < _POSITION_TOL_M and np.linalg.norm(error[3:]) < _AXIS_TOL
         if on_task and np.linalg.norm(toward_rest) < _SETTLED_RAD:
             break
@@ -107,8 +108,10 @@ def _acceptable(solution: tuple[np.ndarray, float, float]) -> bool:
     return position_err_m <= _ACCEPT_POSITION_M and axis_err <= _ACCEPT_AXIS
 
 
-def holding_posture(scene: Scene, *, grip_width_m: float, center_m: np.ndarray) -> np.ndarray:
-    """q (14,) with the TCPs ``grip_width_m`` apart along y around ``center_m``.
+def holding_posture(scene: Scene, *, grip_width_m: float, center_m: np.ndarray,
+                    rest_rad: np.ndarray | None = None) -> np.ndarray:
+    """q (14,) with the TCPs ``grip_width_m`` apart along y around ``center_m``, solved from
+    and settled toward ``rest_rad`` (the cell IK's rest posture; None: the project's).
 
     The rest posture mirrors the left arm into the right one, and a mirrored Panda hand
     is turned 90 degrees about its approach axis; so each arm is also tried with
@@ -119,7 +122,8 @@ def holding_posture(scene: Scene, *, grip_width_m: float, center_m: np.ndarray) 
     center = np.asarray(center_m, dtype=float)
     offset = np.array([0.0, 0.5 * grip_width_m, 0.0])
     tasks = ((center + offset, np.array([0.0, -1.0, 0.0])), (center - offset, np.array([0.0, 1.0, 0.0])))
-    q = rest_posture()
+    rest = rest_posture() if rest_rad is None else np.array(rest_rad, dtype=float)
+    q = rest.copy()
     for side, (target, approach) in enumerate(tasks):
         best: tuple[np.ndarray, float, float] | None = None
         for turn_rad in _J7_SEEDS_RAD:
@@ -131,7 +135,7 @@ def holding_posture(scene: Scene, *, grip_width_m: float, center_m: np.ndarray) 
         assert best is not None
         seed = q.copy()
         seed[7 * side : 7 * side + 7] = best[0]
-        settled = _solve_arm(scene, data, seed, side, target, approach, settle=True)
+        settled = _solve_arm(scene, data, seed, side, target, approach, settle_toward=rest)
         if _acceptable(settled):  # else a joint limit cut the swing short of a hold: keep the plain one
             best = settled
         q_arm, position_err_m, axis_err = best

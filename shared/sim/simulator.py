@@ -20,6 +20,7 @@ from numpy.typing import ArrayLike
 
 from shared.errors import ConfigError
 from shared.robot.franka_limits import PANDA
+from shared.robot.posture import checked_rest_posture
 from shared.sim.config import SimConfig
 from shared.sim.drop import DropDetector
 from shared.sim.grasp import GraspLogic
@@ -66,8 +67,13 @@ def _held_object_quat_wxyz(data: mujoco.MjData, tcp_bodies: np.ndarray) -> np.nd
 class Simulator:
     """Both arms, grippers, one object and the receiver's hands in MuJoCo physics."""
 
-    def __init__(self, config: SimConfig | None = None) -> None:
+    def __init__(self, config: SimConfig | None = None, *, rest_posture_rad: ArrayLike | None = None) -> None:
+        """``rest_posture_rad``: the posture the cell's IK pulls toward
+        (``shared.robot.posture.configured_rest_posture``), which the default holding
+        posture settles toward; None: the project's rest posture."""
         self.config = config if config is not None else SimConfig()
+        self._rest_rad = None if rest_posture_rad is None else checked_rest_posture(
+            np.asarray(rest_posture_rad, dtype=float).tolist(), "Simulator's rest_posture_rad")
         self._scenes: dict[str, Scene] = {}
         self._holding_q: dict[str, np.ndarray] = {}
         kp = np.tile(np.array(self.config.arm_kp_nm_per_rad), 2)
@@ -86,7 +92,8 @@ class Simulator:
     def _default_q0(self, scene: Scene) -> np.ndarray:
         if scene.obj.name not in self._holding_q:
             self._holding_q[scene.obj.name] = holding_posture(
-                scene, grip_width_m=scene.obj.grip_width_m, center_m=np.array(self.config.hold_center_m)
+                scene, grip_width_m=scene.obj.grip_width_m, center_m=np.array(self.config.hold_center_m),
+                rest_rad=self._rest_rad,
             )
         return self._holding_q[scene.obj.name].copy()
 
