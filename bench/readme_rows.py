@@ -48,9 +48,16 @@ def startup() -> str:
             f"load average {load} | `bench/bench_startup.py` |")
 
 
+def _sent(row: dict) -> str:
+    """How many of the frames the rate asked for the source sent: a synthetic receiver runs on
+    the simulator's clock, so a cell whose simulator falls behind real time sends fewer, and
+    its latency is that of a lighter load."""
+    return f"{row['frames_seen']} of {row['frames_expected']} frames sent"
+
+
 def _slow(case: dict) -> str:
     return (f"{case['mode']} {_ms(case['end_to_end_ms'])} beside a 4-relay floor of {_ms(case['floor_ms'])} "
-            f"(p99 ratio {case['ratio_p99_end_to_end_over_floor']})")
+            f"(p99 ratio {case['ratio_p99_end_to_end_over_floor']}; {_sent(case['per_cell']['cell0'])})")
 
 
 def pipeline() -> str:
@@ -66,7 +73,7 @@ def pipeline() -> str:
 def _fast(case: dict) -> str:
     cell, verdict = case["per_cell"]["cell0"], case["verdict"]
     cpu = sum(case["cpu_percent_of_one_core"].values())
-    return (f"{case['mode']}: {cell['frames_seen']} of {cell['frames_expected']} frames sent, "
+    return (f"{case['mode']}: {_sent(cell)}, "
             f"{verdict['frames_without_command']} of those without a command, {verdict['stage_drops']} stage drops "
             f"({', '.join(f'{k} {v}' for k, v in cell['drops'].items() if v) or 'none'}), p99 {verdict['p99_ms']:.0f} ms; "
             f"all processes {cpu:.0f}% of one core")
@@ -88,7 +95,7 @@ def cells() -> str:
             parts.append(f"{row['cells']}: did not start ({row['failed']})")
             continue
         lost = row["frames_without_command"] + sum(row["drops_total"].values())
-        parts.append(f"{row['cells']}: {_ms(row['end_to_end_ms'])}, {lost} lost/dropped")
+        parts.append(f"{row['cells']}: {_ms(row['end_to_end_ms'])}, {_sent(row)}, {lost} lost/dropped")
     load = _loads(*(row.get("load_average_during", []) for row in data["rows"]))
     return (f"| N full cells on one router, {data['rate_hz']:g} Hz, {data['mode']} (p50 / p99 end to end) | "
             f"{'; '.join(parts)}; load average {load}; CPU-bound from 2 cells on, see docs/latency.md | "
