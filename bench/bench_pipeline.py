@@ -1,6 +1,8 @@
 """End to end, mocap frame -> robot/command, every service a process and the sim running,
 with the transport floor (a source and four trivial relays, same router and Zenoh mode)
-measured beside it in the same run; at 120 Hz and 1 kHz, peer (default) and client mode.
+measured beside it in the same run; at 120 Hz and 1 kHz, peer (default) and client mode;
+and at 120 Hz the lab topology (``cellrun.run(mesh=True)``: two linked routers stand for the
+mocap PC and the robot PC, the cell and the floor split over them).
 
 For each case it says whether the issue's targets hold: at 120 Hz p99 <= 4 ms and
 <= 1.5x the floor's p99; at 1 kHz the source sent every frame, no stage dropped or
@@ -8,7 +10,7 @@ skipped anything (cellrun.DROP_COUNTERS, summed over every service's stats), eve
 became a command but those a handover start made moot by design (cellrun.BOUNDARY_COUNTERS)
 and p99 <= one frame period. Writes bench/results/pipeline.json.
 Usage: python bench/bench_pipeline.py [--duration 10] [--fast-duration 60] [--rates 120 1000]
-       [--modes peer client] [--profile ik]
+       [--modes peer client] [--profile ik] [--no-mesh]
 """
 
 from __future__ import annotations
@@ -50,17 +52,21 @@ def main() -> None:
     parser.add_argument("--modes", nargs="+", default=["peer", "client"], choices=["client", "peer"])
     parser.add_argument("--no-floor", action="store_true", help="the pipeline alone (no relay chain beside it)")
     parser.add_argument("--profile", default=None, help="py-spy one cell0 service over the fast cases")
+    parser.add_argument("--no-mesh", action="store_true",
+                        help="leave out the lab topology (two linked routers, the cell split over them; 120 Hz only)")
     args = parser.parse_args()
+    plan = [(rate, mode, False) for rate in args.rates for mode in args.modes]
+    if not args.no_mesh:
+        plan += [(rate, mode, True) for rate in args.rates if rate <= 120 for mode in args.modes]
     cases = []
-    for rate in args.rates:
-        for mode in args.modes:
-            fast = rate > 120
-            case = run(cells=1, rate_hz=rate, duration_s=args.fast_duration if fast else args.duration, mode=mode,
-                       floor=not args.no_floor, profile=args.profile if fast else None)
-            case["verdict"] = verdict(case)
-            print(json.dumps({k: case[k] for k in ("rate_hz", "mode", "end_to_end_ms", "floor_ms", "verdict")}),
-                  flush=True)
-            cases.append(case)
+    for rate, mode, mesh in plan:
+        fast = rate > 120
+        case = run(cells=1, rate_hz=rate, duration_s=args.fast_duration if fast else args.duration, mode=mode,
+                   floor=not args.no_floor, profile=args.profile if fast else None, mesh=mesh)
+        case["verdict"] = verdict(case)
+        print(json.dumps({k: case[k] for k in ("rate_hz", "mode", "topology", "end_to_end_ms", "floor_ms",
+                                               "verdict")}), flush=True)
+        cases.append(case)
     write_results("pipeline", {"cases": _merged(cases)})
 
 
@@ -69,9 +75,13 @@ def _merged(cases: list[dict]) -> list[dict]:
     rerun of one rate keeps the other; each case carries its own load average)."""
     path = RESULTS_DIR / "pipeline.json"
     previous = json.loads(path.read_text(encoding="utf-8"))["cases"] if path.exists() else []
-    ran = {(c["rate_hz"], c["mode"]) for c in cases}
-    kept = [c for c in previous if (c["rate_hz"], c["mode"]) not in ran]
-    return sorted(cases + kept, key=lambda c: (c["rate_hz"], c["mode"] != "peer"))
+    ran = {_case_key(c) for c in cases}
+    kept = [c for c in previous if _case_key(c) not in ran]
+    return sorted(cases + kept, key=lambda c: (c.get("topology") == "mesh", c["rate_hz"], c["mode"] != "peer"))
+
+
+def _case_key(case: dict) -> tuple[float, str, str]:
+    return case["rate_hz"], case["mode"], case.get("topology", "one router")
 
 
 if __name__ == "__main__":

@@ -15,6 +15,12 @@ input was lost or a tick ran late is summed (``DROP_COUNTERS``); the counters th
 "nothing to do by design at a handover boundary" are reported apart (``BOUNDARY_COUNTERS``).
 Each process's CPU time over the window says where the cores went; ``profile`` samples
 one of cell0's services with py-spy for the whole window.
+
+``mesh`` runs the lab topology instead (docs/topology.md): two routers linked to each
+other stand for two hosts, the mocap PC (router, mocap, hsmm, and the observer, as a
+tool there would be) and the robot PC (its router, grip, ik, sim). The floor is split
+the same way, its source and first relay on the mocap PC and the other three relays on
+the robot PC, so both chains cross between the routers twice.
 """
 
 from __future__ import annotations
@@ -37,11 +43,15 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from shared.bus import BusConfig, open_client_session  # noqa: E402
-from shared.contract import RobotCommand, ServiceStats, decode  # noqa: E402
+from shared.contract import HandoverEnd, RobotCommand, ServiceStats, decode  # noqa: E402
 from shared.contract.trace import stage_latencies  # noqa: E402
 from services.cli.demo.cell import LocalCell  # noqa: E402
 
 SERVICES = ("mocap", "hsmm", "grip", "ik")
+ROBOT_HOST = ("grip", "ik", "sim")
+"""With ``mesh``: the services behind the second router, the robot PC's."""
+FLOOR_ON_ROBOT_HOST = (1, 2, 3)
+"""With ``mesh``: the relays behind the second router, so the floor crosses like the pipeline."""
 RELAYS = 4
 WARMUP_S = 3.0
 SETTLE_S = 0.5  # commands of the window's last frames still arrive after it
@@ -68,6 +78,7 @@ def percentiles_ms(samples_s: list[float]) -> dict[str, float | None]:
 class _CellSeen:
     frame_stamps: list[float] = field(default_factory=list)
     commands: list[tuple[float, RobotCommand]] = field(default_factory=list)  # (arrival, message)
+    outcomes: Counter[str] = field(default_factory=Counter)  # handovers ended in the window, by outcome
     stats: dict[str, dict[str, int]] = field(default_factory=dict)
 
 
@@ -85,6 +96,7 @@ class Observer:
             self.session.declare_subscriber("handover/*/mocap/receiver", self._on_frame),
             self.session.declare_subscriber("handover/*/robot/command", self._on_command),
             self.session.declare_subscriber("handover/*/stats/*", self._on_stats),
+            self.session.declare_subscriber(f"handover/*/{HandoverEnd.TOPIC}", self._on_handover_end),
             self.session.declare_subscriber(floor_key, self._on_floor),
         ]
 
@@ -111,6 +123,12 @@ class Observer:
         with self._lock:
             self._cell(str(sample.key_expr)).stats[message.service] = message.counters
 
+    def _on_handover_end(self, sample) -> None:  # type: ignore[no-untyped-def]
+        if self.recording and not self.closed:
+            message = decode(HandoverEnd, bytes(sample.payload))
+            with self._lock:
+                self._cell(str(sample.key_expr)).outcomes[message.detail.outcome] += 1
+
     def _on_floor(self, sample) -> None:  # type: ignore[no-untyped-def]
         now_s = time.time()
         if self.recording:
@@ -129,9 +147,13 @@ class Observer:
         self.session.close()
 
 
-def _start_floor(endpoint: str, mode: str, prefix: str, rate_hz: float) -> list[subprocess.Popen]:
+def _start_floor(endpoint: str, mode: str, prefix: str, rate_hz: float,
+                 robot_host: str | None = None) -> list[subprocess.Popen]:
+    """The relays and their source on ``endpoint``; with ``robot_host`` (the second router of
+    ``mesh``) the relays of ``FLOOR_ON_ROBOT_HOST`` on that one."""
     script = str(ROOT / "bench" / "relay_chain.py")
-    relays = [subprocess.Popen([sys.executable, script, endpoint, mode, prefix, "relay", str(i)])
+    at = lambda i: robot_host if robot_host is not None and i in FLOOR_ON_ROBOT_HOST else endpoint  # noqa: E731
+    relays = [subprocess.Popen([sys.executable, script, at(i), mode, prefix, "relay", str(i)])
               for i in range(RELAYS)]
     time.sleep(1.0)  # relays subscribed before the source starts
     return relays + [subprocess.Popen([sys.executable, script, endpoint, mode, prefix, "source", str(rate_hz)])]
@@ -159,6 +181,7 @@ def _accounting(seen: _CellSeen, window: tuple[float, float], rate_hz: float, du
     seqs = np.asarray(sorted(c.seq for _, c in in_window))
     return {
         "frames_expected": int(round(rate_hz * duration_s)),
+        "handovers_ended": dict(sorted(seen.outcomes.items())),
         "frames_seen": len(frames),
         "frames_without_command": sum(1 for s in frames if s not in origins),
         "commands": len(in_window),
@@ -197,40 +220,54 @@ def summarise_profile(collapsed: str, top: int = 12) -> dict[str, object]:
 
 
 def run(*, cells: int, rate_hz: float, duration_s: float, mode: str, startup_s: float = 90.0,
-        floor: bool = True, profile: str | None = None) -> dict[str, object]:
-    """Start ``cells`` full pipelines on one router, measure for ``duration_s`` after warm-up.
+        floor: bool = True, profile: str | None = None, mesh: bool = False) -> dict[str, object]:
+    """Start ``cells`` full pipelines on one router (``mesh``: one cell split over two linked
+    routers), measure for ``duration_s`` after warm-up.
     Raises ``CellError`` when a service does not come up within ``startup_s``."""
+    if mesh and cells != 1:
+        raise ValueError("the mesh topology runs one cell")
     overrides = ("--set", f"control.rate_hz={rate_hz:g}", "--set", f"bus.zenoh_config={MODES[mode]}")
     with tempfile.TemporaryDirectory() as tmp:
         first = LocalCell(log_dir=Path(tmp) / "cell0", cell="cell0", extra_args=overrides)
-        running = [first]
+        pipelines = [first]  # one LocalCell per cell, on the first router
+        robot_host = LocalCell(log_dir=Path(tmp) / "robot-host", cell="cell0", extra_args=overrides) if mesh else None
+        running = pipelines + ([] if robot_host is None else [robot_host])  # whatever holds processes
+        host_of = lambda cell, name: robot_host if robot_host is not None and name in ROBOT_HOST else cell  # noqa: E731
         relays: list[subprocess.Popen] = []
         observer = None
         profiler = None
         try:
             first.start_router()
-            running += [LocalCell(log_dir=Path(tmp) / f"cell{i}", cell=f"cell{i}", endpoint=first.endpoint,
-                                  extra_args=overrides) for i in range(1, cells)]
+            if robot_host is not None:
+                robot_host.start_router(mesh=(first.endpoint,))
+            others = [LocalCell(log_dir=Path(tmp) / f"cell{i}", cell=f"cell{i}", endpoint=first.endpoint,
+                                extra_args=overrides) for i in range(1, cells)]
+            pipelines += others
+            running += others
             observer = Observer(first.endpoint, "bench/floor/4")
-            for cell in running:
+            for cell in pipelines:
                 for name in SERVICES:
-                    cell.start(name)
-            for cell in running:
+                    host_of(cell, name).start(name)
+            for cell in pipelines:
                 cell.wait_until_alive(observer.session, list(SERVICES), timeout_s=startup_s)
-            for cell in running:
-                cell.start("sim")
-            for cell in running:
+            for cell in pipelines:
+                host_of(cell, "sim").start("sim")
+            for cell in pipelines:
                 cell.wait_until_alive(observer.session, ["sim"], timeout_s=startup_s)
             if floor:
-                relays = _start_floor(first.endpoint, mode, "bench/floor", rate_hz)
+                relays = _start_floor(first.endpoint, mode, "bench/floor", rate_hz,
+                                      None if robot_host is None else robot_host.endpoint)
             time.sleep(WARMUP_S)
-            processes = {f"{cell.cell}/{name}": p for cell in running for name, p in cell.processes.items()}
+            processes = {f"{cell.cell}/{name}": p for cell in running for name, p in cell.processes.items()
+                         if cell is not robot_host or name != "router"}
+            if robot_host is not None:
+                processes["cell0/robot_host_router"] = robot_host.processes["router"]
             processes |= {f"floor/{i}": p for i, p in enumerate(relays)}
             cpu_before = {name: cpu_seconds(p.pid) for name, p in processes.items()}
             cpu_before["observer"] = time.process_time()
             stats_before = observer.stats_snapshot()
             if profile is not None and PY_SPY.exists():
-                profiler = _profile(first.processes[profile].pid, duration_s, Path(tmp) / "profile.txt")
+                profiler = _profile(processes[f"cell0/{profile}"].pid, duration_s, Path(tmp) / "profile.txt")
             observer.recording = True
             window_start_s, started = time.time(), time.monotonic()
             load_during = []
@@ -275,6 +312,7 @@ def run(*, cells: int, rate_hz: float, duration_s: float, mode: str, startup_s: 
     ratio = (end_to_end["p99"] / floor_ms["p99"]) if end_to_end["p99"] and floor_ms["p99"] else None
     result: dict[str, object] = {
         "cells": cells, "rate_hz": rate_hz, "duration_s": duration_s, "mode": mode,
+        "topology": "mesh" if mesh else "one router",
         "load_average_during": load_during,
         "end_to_end_ms": end_to_end, "floor_ms": floor_ms if floor else None, "floor_relays": RELAYS if floor else 0,
         "ratio_p99_end_to_end_over_floor": None if ratio is None else round(ratio, 2),

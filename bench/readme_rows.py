@@ -60,14 +60,30 @@ def _slow(case: dict) -> str:
             f"(p99 ratio {case['ratio_p99_end_to_end_over_floor']}; {_sent(case['per_cell']['cell0'])})")
 
 
+def _one_router(case: dict) -> bool:
+    return case.get("topology", "one router") == "one router"
+
+
 def pipeline() -> str:
-    cases = [c for c in _load("pipeline")["cases"] if c["rate_hz"] <= 120]
+    cases = [c for c in _load("pipeline")["cases"] if c["rate_hz"] <= 120 and _one_router(c)]
     lost = sum(c["verdict"]["frames_without_command"] for c in cases)
     moot = sum(c["verdict"]["at_handover_starts"] for c in cases)
     drops = sum(c["verdict"]["drops"] for c in cases)
     return (f"| {END_TO_END} | {'; '.join(_slow(c) for c in cases)}; {lost} frames without a command "
             f"({moot} inputs moot at handover starts), {drops} stage drops; load average "
             f"{_loads(*(c['load_average_during'] for c in cases))}, see docs/latency.md | `bench/bench_pipeline.py` |")
+
+
+def pipeline_mesh() -> str:
+    cases = [c for c in _load("pipeline")["cases"] if not _one_router(c)]
+
+    def case(c: dict) -> str:
+        ended = c["per_cell"]["cell0"].get("handovers_ended", {})
+        return (f"{_slow(c)}, {c['verdict']['drops']} stage drops, handovers "
+                f"{', '.join(f'{n} {k}' for k, n in ended.items()) or 'none ended'}")
+    return (f"| the lab topology: two linked routers (mocap PC: mocap, hsmm; robot PC: grip, ik, sim), 120 Hz (p50 / p99) | "
+            f"{'; '.join(case(c) for c in cases)}; load average "
+            f"{_loads(*(c['load_average_during'] for c in cases))}, see docs/topology.md | `bench/bench_pipeline.py` |")
 
 
 def _fast(case: dict) -> str:
@@ -80,7 +96,7 @@ def _fast(case: dict) -> str:
 
 
 def pipeline_fast() -> str:
-    cases = [c for c in _load("pipeline")["cases"] if c["rate_hz"] > 120]
+    cases = [c for c in _load("pipeline")["cases"] if c["rate_hz"] > 120 and _one_router(c)]
     rate = cases[0]["rate_hz"] if cases else 1000
     return (f"| the same at {rate:g} Hz for {cases[0]['duration_s']:g} s (target: no frame lost, p99 ≤ 1 frame) | "
             f"{'; '.join(_fast(c) for c in cases)}; load average {_loads(*(c['load_average_during'] for c in cases))}; "
@@ -221,7 +237,8 @@ def bus() -> str:
             f"{_loads(data['load_average']['before'][:1], data['load_average']['after'][:1])} | `bench/bench_bus.py` |")
 
 
-ROWS: list[Callable[[], str]] = [bus, hsmm_step, grip_step, ik_step, demo_hsmm, demo_baseline, demo_replay, pipeline, pipeline_fast, cells, startup]
+ROWS: list[Callable[[], str]] = [bus, hsmm_step, grip_step, ik_step, demo_hsmm, demo_baseline, demo_replay, pipeline, pipeline_mesh, pipeline_fast, cells,
+                                 startup]
 
 
 def _first_cell(row: str) -> str:

@@ -65,9 +65,10 @@ class LocalCell:
     processes: dict[str, subprocess.Popen] = field(default_factory=dict)
     secrets_dir: Path | None = None
 
-    def start_router(self) -> None:
+    def start_router(self, mesh: tuple[str, ...] = ()) -> None:
+        """The cell's router on ``endpoint``; ``mesh``: other routers to link with (one per host)."""
         users = [] if self.secrets_dir is None else ["--users", str(self.secrets_dir / "users.txt")]
-        self._spawn("router", ["--listen", self.endpoint, *users])
+        self._spawn("router", ["--listen", self.endpoint, *users, *(a for e in mesh for a in ("--mesh", e))])
         host, port = self.endpoint.split("/", 1)[1].rsplit(":", 1)
         deadline = time.monotonic() + 15.0
         while time.monotonic() < deadline:
