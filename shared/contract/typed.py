@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import dataclasses
 import sys
-from dataclasses import dataclass
+from collections.abc import Callable
 from functools import cache
 from typing import Annotated, Any, TypeVar
 
@@ -106,58 +106,64 @@ def struct_for(record: type[Record]) -> type[msgspec.Struct]:
 
 
 @cache
-def _decoder(record: type[Record]) -> msgspec.msgpack.Decoder:
-    return msgspec.msgpack.Decoder(struct_for(record))
-
-
-@dataclass(frozen=True)
-class _Plan:
-    """What a decoded struct still needs to become its record (found once per record type)."""
-
-    nested: tuple[tuple[str, type[Record]], ...]
-    post_checks: tuple[tuple[str, Probabilities | UnitQuaternion], ...]
-
-
-@cache
-def _plan(record: type[Record]) -> _Plan:
+def _builder(record: type[R]) -> Callable[[msgspec.Struct], R | None]:
+    """How a decoded struct becomes its record without re-running every field check: which
+    fields nest records (built the same way) and which still need a post-check, found once
+    per record type. The builder returns None when a post-check fails; the values are
+    already canonical (tuples of floats, bools, str)."""
     nested, post_checks = [], []
     for f in dataclasses.fields(record):
         spec = f.metadata["spec"]
         inner = spec.inner if isinstance(spec, Optional) else spec
         if isinstance(inner, Nested):
-            nested.append((f.name, inner.record))
+            nested.append((f.name, _builder(inner.record)))
         elif isinstance(inner, (Probabilities, UnitQuaternion)):
-            post_checks.append((f.name, inner))
-    return _Plan(tuple(nested), tuple(post_checks))
+            post_checks.append((f.name, inner.holds))
+    asdict, assign = msgspec.structs.asdict, object.__setattr__
 
-
-def _build(record: type[R], struct: msgspec.Struct) -> R | None:
-    """The record from its decoded struct without re-running every field check; None when a
-    post-check fails. Values are already canonical (tuples of floats, bools, str)."""
-    values = msgspec.structs.asdict(struct)
-    plan = _plan(record)
-    for name, inner in plan.nested:
-        if values[name] is not None:
-            values[name] = _build(inner, values[name])
-            if values[name] is None:
+    def build(struct: msgspec.Struct) -> R | None:
+        values = asdict(struct)
+        for name, build_nested in nested:
+            value = values[name]
+            if value is not None:
+                value = values[name] = build_nested(value)
+                if value is None:
+                    return None
+        for name, holds in post_checks:
+            value = values[name]
+            if value is not None and not holds(value):
                 return None
-    for name, spec in plan.post_checks:
-        if values[name] is not None and not spec.holds(values[name]):
+        built = object.__new__(record)
+        assign(built, "__dict__", values)  # frozen dataclass: the checks ran in C, nothing to redo
+        return built
+
+    return build
+
+
+@cache
+def _typed_decoder(record: type[R]) -> Callable[[bytes], R | None]:
+    """The whole typed path of one record type, its lookups done once: a message's schema
+    version and a typed event's kind (which ``_builder`` cannot see: it skips
+    ``__post_init__``) are checked on the struct before the record is built."""
+    decode = msgspec.msgpack.Decoder(struct_for(record)).decode
+    build = _builder(record)
+    version = SCHEMA_VERSION if issubclass(record, Message) else None
+    kind = record.TOPIC.rsplit("/", 1)[1] if issubclass(record, TypedEvent) else None
+
+    def decode_record(data: bytes) -> R | None:
+        try:
+            struct = decode(data)
+        except (msgspec.DecodeError, msgspec.ValidationError):
             return None
-    built = object.__new__(record)
-    built.__dict__.update(values)  # frozen dataclass: the checks ran in C, nothing to redo
-    return built
+        if version is not None and struct.v != version:  # type: ignore[attr-defined]
+            return None
+        if kind is not None and struct.kind != kind:  # type: ignore[attr-defined]
+            return None
+        return build(struct)
+
+    return decode_record
 
 
 def decode_typed(record: type[R], data: bytes) -> R | None:
     """The validated message, or None if the typed path does not accept these bytes."""
-    try:
-        struct = _decoder(record).decode(data)
-    except (msgspec.DecodeError, msgspec.ValidationError):
-        return None
-    if issubclass(record, Message) and (struct.v != SCHEMA_VERSION):  # type: ignore[attr-defined]
-        return None
-    # _build skips __post_init__, so the kind a typed event's key implies is checked here
-    if issubclass(record, TypedEvent) and struct.kind != record.TOPIC.rsplit("/", 1)[1]:  # type: ignore[attr-defined]
-        return None
-    return _build(record, struct)
+    return _typed_decoder(record)(data)
