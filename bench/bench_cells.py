@@ -46,6 +46,7 @@ def main() -> None:
         cells = case["per_cell"].values()
         rows.append({
             "cells": n, "load_average_during": case["load_average_during"],
+            "steal_percent_during": case["steal_percent_during"],
             "end_to_end_ms": case["end_to_end_ms"], "floor_ms": case["floor_ms"],
             "frames_seen": sum(c["frames_seen"] for c in cells), "frames_expected": n * int(args.rate * args.duration),
             "frames_without_command": sum(c["frames_without_command"] for c in cells),

@@ -55,9 +55,10 @@ def main() -> None:
     parser.add_argument("--no-mesh", action="store_true",
                         help="leave out the lab topology (two linked routers, the cell split over them; 120 Hz only)")
     args = parser.parse_args()
-    plan = [(rate, mode, False) for rate in args.rates for mode in args.modes]
-    if not args.no_mesh:
-        plan += [(rate, mode, True) for rate in args.rates if rate <= 120 for mode in args.modes]
+    topologies = (False,) if args.no_mesh else (False, True)
+    # the slow cases first, the mesh's among them: a 1 kHz case leaves the machine loaded for a while
+    plan = sorted(((rate, mode, mesh) for rate in args.rates for mode in args.modes for mesh in topologies
+                   if rate <= 120 or not mesh), key=lambda case: case[0] > 120)
     cases = []
     for rate, mode, mesh in plan:
         fast = rate > 120

@@ -159,6 +159,19 @@ def _start_floor(endpoint: str, mode: str, prefix: str, rate_hz: float,
     return relays + [subprocess.Popen([sys.executable, script, endpoint, mode, prefix, "source", str(rate_hz)])]
 
 
+def machine_ticks() -> tuple[int, int]:
+    """(stolen, all) CPU ticks of the machine so far (/proc/stat): on a virtual machine the
+    hypervisor's share (steal) is time no process here got, whatever the load average says."""
+    ticks = [int(v) for v in Path("/proc/stat").read_text().split("\n", 1)[0].split()[1:]]
+    return ticks[7], sum(ticks[:8])  # user nice system idle iowait irq softirq steal
+
+
+def steal_percent(before: tuple[int, int], after: tuple[int, int]) -> float:
+    """Share of the machine's CPU time the hypervisor took between two ``machine_ticks``."""
+    total = after[1] - before[1]
+    return round(100.0 * (after[0] - before[0]) / total, 1) if total > 0 else 0.0
+
+
 def cpu_seconds(pid: int) -> float:
     """User + system CPU time of a process so far (/proc/PID/stat)."""
     fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
@@ -265,6 +278,7 @@ def run(*, cells: int, rate_hz: float, duration_s: float, mode: str, startup_s: 
             processes |= {f"floor/{i}": p for i, p in enumerate(relays)}
             cpu_before = {name: cpu_seconds(p.pid) for name, p in processes.items()}
             cpu_before["observer"] = time.process_time()
+            ticks_before = machine_ticks()
             stats_before = observer.stats_snapshot()
             if profile is not None and PY_SPY.exists():
                 profiler = _profile(processes[f"cell0/{profile}"].pid, duration_s, Path(tmp) / "profile.txt")
@@ -280,6 +294,7 @@ def run(*, cells: int, rate_hz: float, duration_s: float, mode: str, startup_s: 
             window_end_s, elapsed_s = time.time(), time.monotonic() - started
             cpu = {name: cpu_seconds(p.pid) - cpu_before[name] for name, p in processes.items()}
             cpu["observer"] = time.process_time() - cpu_before["observer"]
+            steal = steal_percent(ticks_before, machine_ticks())
             time.sleep(SETTLE_S)
             observer.recording = False
             time.sleep(1.2)  # the last stats
@@ -314,6 +329,7 @@ def run(*, cells: int, rate_hz: float, duration_s: float, mode: str, startup_s: 
         "cells": cells, "rate_hz": rate_hz, "duration_s": duration_s, "mode": mode,
         "topology": "mesh" if mesh else "one router",
         "load_average_during": load_during,
+        "steal_percent_during": steal,
         "end_to_end_ms": end_to_end, "floor_ms": floor_ms if floor else None, "floor_relays": RELAYS if floor else 0,
         "ratio_p99_end_to_end_over_floor": None if ratio is None else round(ratio, 2),
         "cpu_percent_of_one_core": {name: round(100 * s / elapsed_s, 1) for name, s in sorted(cpu.items())},

@@ -32,6 +32,12 @@ def _load_at_write(data: dict) -> str:
     return _loads(data["machine"].get("load_average_at_write", []))
 
 
+def _steal(rows: list[dict]) -> str:
+    """The hypervisor's share of the machine over the measured windows (older results lack it)."""
+    values = [r["steal_percent_during"] for r in rows if "steal_percent_during" in r]
+    return f", hypervisor steal {min(values):g}-{max(values):g}%" if values else ""
+
+
 def _ms(pair: dict) -> str:
     return f"{pair['p50']:.1f} / {pair['p99']:.1f} ms"
 
@@ -71,7 +77,8 @@ def pipeline() -> str:
     drops = sum(c["verdict"]["drops"] for c in cases)
     return (f"| {END_TO_END} | {'; '.join(_slow(c) for c in cases)}; {lost} frames without a command "
             f"({moot} inputs moot at handover starts), {drops} stage drops; load average "
-            f"{_loads(*(c['load_average_during'] for c in cases))}, see docs/latency.md | `bench/bench_pipeline.py` |")
+            f"{_loads(*(c['load_average_during'] for c in cases))}{_steal(cases)}, see docs/latency.md | "
+            f"`bench/bench_pipeline.py` |")
 
 
 def pipeline_mesh() -> str:
@@ -83,7 +90,8 @@ def pipeline_mesh() -> str:
                 f"{', '.join(f'{n} {k}' for k, n in ended.items()) or 'none ended'}")
     return (f"| the lab topology: two linked routers (mocap PC: mocap, hsmm; robot PC: grip, ik, sim), 120 Hz (p50 / p99) | "
             f"{'; '.join(case(c) for c in cases)}; load average "
-            f"{_loads(*(c['load_average_during'] for c in cases))}, see docs/topology.md | `bench/bench_pipeline.py` |")
+            f"{_loads(*(c['load_average_during'] for c in cases))}{_steal(cases)}, see docs/topology.md | "
+            f"`bench/bench_pipeline.py` |")
 
 
 def _fast(case: dict) -> str:
@@ -99,7 +107,8 @@ def pipeline_fast() -> str:
     cases = [c for c in _load("pipeline")["cases"] if c["rate_hz"] > 120 and _one_router(c)]
     rate = cases[0]["rate_hz"] if cases else 1000
     return (f"| the same at {rate:g} Hz for {cases[0]['duration_s']:g} s (target: no frame lost, p99 ≤ 1 frame) | "
-            f"{'; '.join(_fast(c) for c in cases)}; load average {_loads(*(c['load_average_during'] for c in cases))}; "
+            f"{'; '.join(_fast(c) for c in cases)}; load average {_loads(*(c['load_average_during'] for c in cases))}"
+            f"{_steal(cases)}; "
             f"CPU-bound, see docs/latency.md | `bench/bench_pipeline.py` |")
 
 
@@ -114,7 +123,7 @@ def cells() -> str:
         parts.append(f"{row['cells']}: {_ms(row['end_to_end_ms'])}, {_sent(row)}, {lost} lost/dropped")
     load = _loads(*(row.get("load_average_during", []) for row in data["rows"]))
     return (f"| N full cells on one router, {data['rate_hz']:g} Hz, {data['mode']} (p50 / p99 end to end) | "
-            f"{'; '.join(parts)}; load average {load}; CPU-bound from 2 cells on, see docs/latency.md | "
+            f"{'; '.join(parts)}; load average {load}{_steal(data['rows'])}; CPU-bound from 2 cells on, see docs/latency.md | "
             f"`bench/bench_cells.py` |")
 
 
