@@ -10,7 +10,7 @@ import time
 import numpy as np
 import pytest
 
-from shared.bus import BusConfig, Node
+from shared.bus import BusConfig, Node, open_client_session
 from shared.contract import HandsPlan, RobotCommand, RobotState
 from services.cli.demo.cell import wait_for_services
 from shared.kinematics import BimanualIK
@@ -72,6 +72,43 @@ def test_services_on_the_other_router_serve_this_one():
         assert np.allclose(commands[-1].q, rest_posture(), atol=0.05)  # the arm holds where it is
     finally:
         robot_host.stop_all()
+        for router in routers:
+            router.send_signal(signal.SIGTERM)
+            router.wait(timeout=10)
+
+
+def _linked_peers(router_of_each: list[str]) -> list[set[str]]:
+    """Open one peer-mode session per router endpoint given, wait for gossip, and return
+    which of the others each one has a direct link to (their Zenoh ids)."""
+    sessions = [open_client_session(BusConfig(connect=(endpoint,), zenoh_config="zenoh/service-peer.json5"))
+                for endpoint in router_of_each]
+    try:
+        ids = [str(s.info.zid()) for s in sessions]
+        deadline = time.monotonic() + 5.0
+        while True:
+            linked = [{str(z) for z in s.info.peers_zid()} & set(ids) for s in sessions]
+            if all(linked) or time.monotonic() > deadline:
+                return linked
+            time.sleep(0.1)
+    finally:
+        for session in sessions:
+            session.close()
+
+
+def test_peers_link_directly_behind_one_router_but_not_across_the_mesh():
+    """Peer mode pays where services share a router: gossip tells each peer of the others and
+    they link directly. Behind two meshed routers it reaches one hop only, so peers on
+    different hosts never link directly and their samples keep the routers' hop (what the
+    mesh cases of bench_pipeline.py measure, docs/topology.md)."""
+    host_a, host_b = (f"tcp/127.0.0.1:{free_port()}" for _ in range(2))
+    routers = [_router(host_a)]
+    routers.append(_router(host_b, host_a))
+    try:
+        same = _linked_peers([host_a, host_a])
+        assert same[0] and same[1], "two peers on one router found no direct link within 5 s"
+        across = _linked_peers([host_a, host_b])
+        assert across == [set(), set()]
+    finally:
         for router in routers:
             router.send_signal(signal.SIGTERM)
             router.wait(timeout=10)
