@@ -9,9 +9,12 @@ PYTEST_ARGS ?=
 
 .PHONY: venv demo test bench clean secrets
 
-$(STAMP): pyproject.toml
+## native/ (the planner's compiled step, Rust) goes in first: the project depends on it
+## and no package index has it. Building it needs cargo and fetches its pinned crates.
+$(STAMP): pyproject.toml native/Cargo.toml native/Cargo.lock native/pyproject.toml $(wildcard native/src/*.rs)
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet --force-reinstall --no-deps ./native
 	$(PY) -m pip install --quiet -e '.[dev]'
 	touch $(STAMP)
 

@@ -1,6 +1,9 @@
-"""Benchmark: online HSMM planner step time and memory versus sequence length, next to a
-reference that recomputes the batch forward over the whole history each step, plus the
-training time on the shipped set. The planner is timed as built on the model (its rate,
+"""Benchmark: online HSMM step time and memory versus sequence length, next to a reference
+that recomputes the batch forward over the whole history each step, plus the training time
+on the shipped set. Two steps are timed: the HSMM's own (readout of the emission densities
+and GMR means from the features, forward recursion, GMR mixture: the compiled
+``OnlineForward.step_features``) and the planner's around it (features, transfer coupling,
+meeting height, plan limits, integration). The planner is timed as built on the model (its rate,
 no limits) and as the hsmm service builds it from config/ (control rate, plan limits,
 TCP hands). Writes bench/results/hsmm.json.
 
@@ -24,7 +27,8 @@ sys.path.insert(0, str(ROOT))
 
 from shared.config import load_config  # noqa: E402
 from shared.data import load_dataset, resample  # noqa: E402
-from shared.learning import OnlineFeatures, forward, load_model  # noqa: E402
+from shared.learning import OnlineFeatures, OnlineForward, forward, load_model  # noqa: E402
+from shared.learning.readout import AffineReadout  # noqa: E402
 from shared.learning.training import train  # noqa: E402
 from shared.planning import HsmmPlanner, PlannerInput  # noqa: E402
 from shared.stages.planning import hsmm_stage  # noqa: E402
@@ -51,16 +55,22 @@ def _percentiles_us(samples_ns: list[int]) -> dict[str, float]:
     return {"p50_us": float(np.percentile(arr, 50)), "p99_us": float(np.percentile(arr, 99))}
 
 
+def _last_step_times_ns(step, inputs: list) -> list[int]:  # type: ignore[no-untyped-def, type-arg]
+    """``step`` called on each input in turn; the times of the last TIMED_STEPS calls."""
+    times = []
+    for i, item in enumerate(inputs):
+        t0 = time.perf_counter_ns()
+        step(item)
+        if i >= len(inputs) - TIMED_STEPS:
+            times.append(time.perf_counter_ns() - t0)
+    return times
+
+
 def bench_online(make_planner, stream: list[PlannerInput]) -> list[dict[str, float]]:  # type: ignore[no-untyped-def]
     rows = []
     for n in LENGTHS:
         planner = make_planner()
-        times = []
-        for i, obs in enumerate(stream[:n]):
-            t0 = time.perf_counter_ns()
-            planner.step(obs)
-            if i >= n - TIMED_STEPS:
-                times.append(time.perf_counter_ns() - t0)
+        times = _last_step_times_ns(planner.step, stream[:n])
         tracemalloc.start()
         planner.reset()
         for obs in stream[:50]:
@@ -75,12 +85,27 @@ def bench_online(make_planner, stream: list[PlannerInput]) -> list[dict[str, flo
     return rows
 
 
+def _features(model, stream: list[PlannerInput], rate_hz: float) -> list[np.ndarray]:  # type: ignore[no-untyped-def]
+    features = OnlineFeatures(model.layout, rate_hz, model.dist_ref_m)
+    return [features.step(o.receiver_left, o.receiver_right, o.robot_left, o.robot_right, o.object) for o in stream]
+
+
+def bench_hsmm_step(model, stream: list[PlannerInput], rate_hz: float) -> list[dict[str, float]]:  # type: ignore[no-untyped-def]
+    """The HSMM's step alone on the planner's features: readout, forward, GMR mixture."""
+    feats = _features(model, stream, rate_hz)
+    rows = []
+    for n in LENGTHS:
+        online = OnlineForward(model.hsmm.marginal(model.input_dims), rate_hz, AffineReadout.from_model(model))
+        times = _last_step_times_ns(online.step_features, feats[:n])
+        rows.append({"steps": n, **_percentiles_us(times), "state_bytes": online.state_bytes})
+    return rows
+
+
 def bench_reference(model, stream: list[PlannerInput]) -> list[dict[str, float]]:  # type: ignore[no-untyped-def]
     """Step cost of recomputing the batch forward over all t observations (grows with t)."""
     marginal = model.hsmm.marginal(model.input_dims)
     table = marginal.duration_table(model.rate_hz)
-    features = OnlineFeatures(model.layout, model.rate_hz, model.dist_ref_m)
-    feats = [features.step(o.receiver_left, o.receiver_right, o.robot_left, o.robot_right, o.object) for o in stream]
+    feats = _features(model, stream, model.rate_hz)
     log_b = marginal.log_emission(model.normaliser.apply(np.array(feats), model.input_dims))
     rows = []
     for n in LENGTHS:
@@ -101,7 +126,10 @@ def main() -> dict[str, object]:
     online = bench_online(lambda: HsmmPlanner(model), stream)
     tree = load_config()
     service = hsmm_stage(tree).planner
-    service_online = bench_online(lambda: hsmm_stage(tree).planner, _stream(demos, service.rate_hz, max(LENGTHS)))
+    service_stream = _stream(demos, service.rate_hz, max(LENGTHS))
+    service_online = bench_online(lambda: hsmm_stage(tree).planner, service_stream)
+    hsmm_step = {"model_rate": bench_hsmm_step(model, stream, model.rate_hz),
+                 "service_rate": bench_hsmm_step(model, service_stream, service.rate_hz)}
     reference = bench_reference(model, stream)
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
@@ -111,6 +139,7 @@ def main() -> dict[str, object]:
         "model": {"path": str(model_path.relative_to(ROOT)), "rate_hz": model.rate_hz, "states": model.hsmm.n_states,
                   "duration_steps_D": model.hsmm.marginal(model.input_dims).duration_table(model.rate_hz).max_steps,
                   "input_dim": model.layout.input_dim},
+        "hsmm_step": hsmm_step,
         "online_step": online,
         "online_step_service_config": {"rate_hz": service.rate_hz,
                                        "duration_steps_D": model.hsmm.marginal(model.input_dims).duration_table(service.rate_hz).max_steps,

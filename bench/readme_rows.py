@@ -193,11 +193,14 @@ def hsmm_step() -> str:
             " / ".join(f"{row['p99_us']:.0f}" for row in rows) + " µs p99"
 
     batch_ms = " / ".join(f"{row['p50_us'] / 1e3:.0f}" for row in batch)
-    return (f"| HSMM online step | planner step (features, forward over {data['model']['states']} states, GMR) "
-            f"{timings(online)} at {steps} steps, state {online[0]['state_bytes']} bytes throughout; as the hsmm "
-            f"service runs it ({service['rate_hz']:g} Hz, D = {service['duration_steps_D']}, plan limits) "
-            f"{timings(service['rows'])}; recomputing the forward pass instead: {batch_ms} ms; target 50 µs p99; "
-            f"load average {_load_at_write(data)} | `bench/bench_hsmm.py` |")
+    core = data["hsmm_step"]
+    return (f"| HSMM online step | the HSMM's step (compiled: emission densities and GMR means of "
+            f"{data['model']['input_dim']} features, forward over {data['model']['states']} states, GMR mixture) "
+            f"{timings(core['model_rate'])} at {steps} steps, state {core['model_rate'][0]['state_bytes']} bytes "
+            f"throughout; at the hsmm service's {service['rate_hz']:g} Hz (D = {service['duration_steps_D']}) "
+            f"{timings(core['service_rate'])}; target 50 µs p99. The planner's step around it (features, coupling, "
+            f"plan limits, in Python) {timings(online)}; as the service runs it {timings(service['rows'])}; "
+            f"recomputing the forward pass instead: {batch_ms} ms; load average {_load_at_write(data)} | `bench/bench_hsmm.py` |")
 
 
 def grip_step() -> str:

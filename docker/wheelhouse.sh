@@ -30,16 +30,20 @@ mkdir -p "$OUT"
 constraints=()
 if [ -x "$VENV/bin/python" ]; then
   "$VENV/bin/python" -m pip freeze --exclude-editable --all 2>/dev/null \
-    | grep -v -E "^(-e |#|handover==|pip==|setuptools==|wheel==)" >"$OUT/constraints.txt" || true
+    | grep -v -E "^(-e |#|handover[-_ =@]|pip==|setuptools==|wheel==)" >"$OUT/constraints.txt" || true
   constraints=(-c "$OUT/constraints.txt")
   log "pinning to the versions installed in $VENV ($(wc -l <"$OUT/constraints.txt") packages)"
 fi
 
 # The project's runtime dependencies (its [dev] extra is not needed in the image)
 # plus the build backend for the in-image editable install of the project itself.
+# native/ (the compiled planner step, on no index) is built here, with the host's cargo,
+# so the image build needs no Rust; its wheel is rebuilt every run (its version does not
+# change when its code does).
 start=$(date +%s)
+rm -f "$OUT"/handover_native-*.whl
 "$PYTHON" -m pip wheel --quiet --find-links "$OUT" --wheel-dir "$OUT" "${constraints[@]}" \
-  "$ROOT" "setuptools>=68" wheel
+  "$ROOT" "$ROOT/native" "setuptools>=68" wheel
 # The image installs the project from its copied source (editable, so that the
 # repository layout - config/, models/ next to shared/ - is kept); drop its wheel.
 rm -f "$OUT"/handover-*.whl

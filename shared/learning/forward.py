@@ -14,14 +14,18 @@ sum over segment starts; this is the full recursion.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+from handover_native import OnlineHsmm
 from numpy.typing import NDArray
 from scipy.special import logsumexp
 
 from shared.learning.hsmm import DurationTable, HsmmParams
+
+if TYPE_CHECKING:
+    from shared.learning.readout import AffineReadout
 
 
 @dataclass(frozen=True)
@@ -89,60 +93,57 @@ class OnlineForward:
 
     State: ``weights[d, j]`` is proportional to S_{t-d}(j) prod_{s=t-d..t} b_j(y_s) for
     the last D segment starts (newest first), with one factor shared by every entry, so
-    F_t and A_t (sums of the weights times the duration pmf and survival, stacked so one
-    reduction yields both) are known up to that factor, and h_t = A_t / sum A_t exactly.
-    Each step shifts the window by one and multiplies in the new emission.
+    F_t and A_t (sums of the weights times the duration pmf and survival) are known up to
+    that factor, and h_t = A_t / sum A_t exactly. Each step shifts the window by one and
+    multiplies in the new emission.
 
-    Why probabilities and not log probabilities (as the batch :func:`forward`): the step
-    costs numpy's per-call overhead, not arithmetic (K x D is a few hundred numbers), and
-    a log-space step needs two column-wise log-sum-exps, about three times the calls.
-    Each step's emissions are divided by their largest value and the weights by the last
-    step's total, so the best hypotheses stay near 1 however long it runs; what underflows
-    is over 300 orders of magnitude below them. h_t equals the log-space recursion's to
-    rounding: 1e-11 on recorded handovers, 1e-10 with frames 30 std off in every feature
-    (tests pin 1e-9), and beyond that both are limited by the rounding of the huge
-    log-likelihoods themselves (~1e-14 x |log b|). The log-likelihood is accumulated from
-    the scale factors. An observation impossible under every state (all weights zero, or
-    NaN) restarts the filter from the prior.
+    Probabilities, not log probabilities (as the batch :func:`forward`): each step's
+    emissions are divided by their largest value and the weights by the last step's total,
+    so the best hypotheses stay near 1 however long it runs; what underflows is over 300
+    orders of magnitude below them. h_t equals the log-space recursion's to rounding: 1e-11
+    on recorded handovers, 1e-10 with frames 30 std off in every feature (tests pin 1e-9),
+    and beyond that both are limited by the rounding of the huge log-likelihoods themselves
+    (~1e-14 x |log b|). The log-likelihood is accumulated from the scale factors. An
+    observation impossible under every state (all weights zero, NaN or infinite) restarts
+    the filter from the prior.
+
+    The step is compiled (``native/``, ``handover_native.OnlineHsmm``): a few hundred
+    multiply-adds cost numpy's per-call overhead, ~1 us a call, many times their
+    arithmetic. Given the planner's ``readout``, :meth:`step_features` runs the readout, the
+    step and GMR's mixture in that one call.
     """
 
-    def __init__(self, params: HsmmParams, rate_hz: float) -> None:
+    def __init__(self, params: HsmmParams, rate_hz: float, readout: AffineReadout | None = None) -> None:
         self.params = params
         self.rate_hz = rate_hz
         self.table = params.duration_table(rate_hz)
-        self._end_and_survival = np.exp(np.stack([self.table.log_pmf, self.table.log_survival], axis=1))  # (D, 2, K)
-        # (D, 1, K): the middle axis broadcasts against the stacked tables. Starts not seen yet
-        # are zero, which adds nothing to F and A, so every step uses the whole window.
-        shape = (self.table.max_steps, 1, params.n_states)
-        self._weights, self._spare = np.zeros(shape), np.zeros(shape)  # the shifted window goes into the spare
-        self._terms = np.empty_like(self._end_and_survival)
-        self.reset()
+        self._core = OnlineHsmm(np.exp(self.table.log_pmf).tolist(), np.exp(self.table.log_survival).tolist(),
+                                params.transition.tolist(), params.init.tolist(),
+                                None if readout is None else readout.as_lists())
 
     def reset(self) -> None:
-        self._weights.fill(0.0)
-        self._spare.fill(0.0)
-        self._next_start = self.params.init.copy()
-        self._log_last_total = 0.0
-        self.log_likelihood = 0.0
+        self._core.reset()
+
+    @property
+    def log_likelihood(self) -> float:
+        """log p(y_0..y_t) since the last reset (or restart)."""
+        return float(self._core.log_likelihood)
 
     @property
     def state_bytes(self) -> int:
-        return int(self._weights.nbytes + self._next_start.nbytes)
+        return int(self._core.state_bytes)
 
     def step(self, log_b_t: NDArray[np.float64]) -> NDArray[np.float64]:
         """Consume one (K,) emission log-likelihood; return h_t (K,)."""
-        peak = max(log_b_t.tolist())
-        scale = np.exp(log_b_t - (peak + self._log_last_total))  # b_t / (max b_t x last total)
-        older, weights = self._weights, self._spare
-        np.multiply(older[:-1], scale, out=weights[1:])
-        np.multiply(self._next_start, scale, out=weights[0])
-        self._weights, self._spare = weights, older
-        end, occupancy = np.add.reduce(np.multiply(weights, self._end_and_survival, out=self._terms), axis=0)
-        total = sum(occupancy.tolist())
-        if not (math.isfinite(total) and total > 0.0):  # impossible under every state: restart from the prior
-            self.reset()
-            return self.params.init.copy()
-        self._log_last_total = math.log(total)
-        self.log_likelihood += peak + self._log_last_total
-        self._next_start = end @ self.params.transition
-        return occupancy / total
+        return np.array(self._core.step(np.asarray(log_b_t, dtype=float).tolist()))
+
+    def step_features(self, x: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Consume one raw feature vector (Din,) through the readout it was built with: h_t
+        (K,) and GMR's output mixed by h_t (Dout,), in the output's own units."""
+        h, out = self._core.step_features(x.tolist())
+        return np.array(h), np.array(out)
+
+    def readout(self, x: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The readout alone (no step): emission log-densities (K,), per-state outputs (K, Dout)."""
+        log_b, per_state = self._core.readout(np.asarray(x, dtype=float).tolist())
+        return np.array(log_b), np.array(per_state)

@@ -11,11 +11,10 @@ with L_k the Cholesky factor of state k's input covariance and G_k its GMR gain
 (:class:`~shared.learning.gmr.GmrRegressor`). Stacked, with the normalisation folded in,
 the K residual maps and the K output maps are one (K (Din + Dout), Din) matrix.
 
-Why: one planner step reads them once, and what it costs is numpy's per-call overhead,
-not arithmetic. One matrix-vector product and a few elementwise operations replace a
-normalisation, a batched triangular product, a batched GMR product and a
-denormalisation. The values are those formulas' to rounding (~1e-13: the folded
-constants cancel against the product), not to the last bit.
+Why: one planner step reads them once, as one matrix-vector product (in the compiled
+step, ``OnlineForward.step_features``) instead of a normalisation, a batched triangular
+product, a batched GMR product and a denormalisation. The values are those formulas' to
+rounding (~1e-13: the folded constants cancel against the product), not to the last bit.
 """
 
 from __future__ import annotations
@@ -38,12 +37,6 @@ class AffineReadout:
     offsets: NDArray[np.float64]
     log_norm: NDArray[np.float64]
 
-    def __post_init__(self) -> None:
-        k, d_in = len(self.log_norm), self.weights.shape[1]
-        object.__setattr__(self, "_n_residuals", k * d_in)
-        object.__setattr__(self, "_minus_half_sums", -0.5 * np.repeat(np.eye(k), d_in, axis=0))
-        """(K Din, K): squared residuals times this are each state's -|r_k|^2 / 2, one call."""
-
     @classmethod
     def from_model(cls, model: TrainedModel) -> AffineReadout:
         in_dims, out_dims = model.input_dims, model.output_dims
@@ -61,12 +54,8 @@ class AffineReadout:
         return cls(np.concatenate([residual_w.reshape(-1, d_in), output_w.reshape(-1, d_in)]),
                    np.concatenate([residual_b.ravel(), output_b.ravel()]), marginal.log_normaliser.copy())
 
-    def __call__(self, x: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """For raw features ``x`` (Din,): the emission log-densities (K,) and the per-state
-        output means (K, Dout), the output in its own units (m/s)."""
-        y = self.weights @ x
-        y += self.offsets
-        split: int = self._n_residuals  # type: ignore[attr-defined]
-        log_b = np.square(y[:split]) @ self._minus_half_sums  # type: ignore[attr-defined]
-        log_b += self.log_norm
-        return log_b, y[split:].reshape(len(self.log_norm), -1)
+    def as_lists(self) -> tuple[list[list[float]], list[float], list[float], int]:
+        """(weights, offsets, log_norm, Dout) as the compiled step takes them."""
+        n_states, d_in = len(self.log_norm), self.weights.shape[1]
+        d_out = len(self.offsets) // n_states - d_in
+        return self.weights.tolist(), self.offsets.tolist(), self.log_norm.tolist(), d_out

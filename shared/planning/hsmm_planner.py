@@ -66,8 +66,7 @@ class HsmmPlanner(IntegratingPlanner):
         """(6,) the coupling's offset from the facing receiver hands, in the plan's (TCP or marker)
         coordinates: fixed by the model, so computed once rather than every step."""
         self._features = OnlineFeatures(model.layout, rate, model.dist_ref_m)
-        self._forward = OnlineForward(model.hsmm.marginal(model.input_dims), rate)
-        self._readout = AffineReadout.from_model(model)
+        self._forward = OnlineForward(model.hsmm.marginal(model.input_dims), rate, AffineReadout.from_model(model))
         self._meeting = MeetingHeight(rate) if meeting_height and model.meeting_height is not None else None
         super().__init__(rate, model.phase_probabilities(model.hsmm.init), limits)
 
@@ -85,9 +84,7 @@ class HsmmPlanner(IntegratingPlanner):
 
     def _velocities(self, rl, rr, left, right, obj, obs: PlannerInput):  # type: ignore[no-untyped-def]
         x = self._features.step(rl, rr, left - self._marker_shift, right - self._marker_shift, obj)
-        log_b, per_state_v = self._readout(x)
-        h = self._forward.step(log_b)
-        v = h @ per_state_v  # GMR: the states' conditional velocities mixed by the forward belief
+        h, v = self._forward.step_features(x)  # GMR's velocities mixed by the forward belief
         phase = self.model.phase_probabilities(h)
         if obs.robot_holds and (self.transfer_coupling_s is not None or self._meeting is not None):
             targets = self._coupling_targets(rl, rr, obs.contact_x_m)

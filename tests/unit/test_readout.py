@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from shared.data import load_dataset, resample
-from shared.learning import GmrRegressor, OnlineFeatures, load_model
+from shared.learning import GmrRegressor, OnlineFeatures, OnlineForward, load_model
 from shared.learning.readout import AffineReadout
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -21,8 +21,8 @@ def test_readout_equals_normalise_emission_gmr_denormalise() -> None:
     raw = np.array([features.step(demo.receiver_left[t], demo.receiver_right[t], demo.giver_left[t],
                                   demo.giver_right[t], demo.object[t]) for t in range(len(demo))])
     raw = np.vstack([raw, raw[:5] + 3.0])  # and a few far outside the training data
-    readout = AffineReadout.from_model(model)
     marginal = model.hsmm.marginal(model.input_dims)
+    readout = OnlineForward(marginal, model.rate_hz, AffineReadout.from_model(model)).readout
     gmr = GmrRegressor.from_joint(model.hsmm.means, model.hsmm.covs, model.input_dims, model.output_dims)
     rng = np.random.default_rng(0)
     for x in raw:
