@@ -69,6 +69,14 @@ def arm_pixels_near(mask: np.ndarray, point: np.ndarray, radius_px: int = 45) ->
     return int(mask[max(v - radius_px, 0):v + radius_px, max(u - radius_px, 0):u + radius_px].sum())
 
 
+STILL_M = 0.01  # a hand moving less than this moves a few pixels, well within arm_pixels_near's radius
+
+
+def _hands_moved_m(a: RobotState, b: RobotState) -> float:
+    return float(max(np.linalg.norm(np.subtract(a.hands.left, b.hands.left)),
+                     np.linalg.norm(np.subtract(a.hands.right, b.hands.right))))
+
+
 class LatestState:
     """The newest robot/state of the cell, from a subscriber in the test process.
 
@@ -98,13 +106,35 @@ class LatestState:
                 assert time.monotonic() < deadline, "no robot/state"
                 time.sleep(0.05)
 
+    def still(self, still_s: float = 1.0, timeout_s: float = 60.0) -> RobotState:
+        """The newest state once the hands have held still (within ``STILL_M``) for
+        ``still_s``: a screenshot, seconds long with software WebGL on a loaded machine,
+        shows one pose only if the robot holds it."""
+        deadline = time.monotonic() + timeout_s
+        since, reference = time.monotonic(), self.wait()
+        while True:
+            time.sleep(0.1)
+            state = self.wait()
+            if _hands_moved_m(state, reference) > STILL_M:
+                since, reference = time.monotonic(), state
+            elif time.monotonic() - since >= still_s:
+                return state
+            assert time.monotonic() < deadline, f"the robot did not hold still for {still_s} s within {timeout_s} s"
+
+
+def _assert_held(latest: LatestState, shown: RobotState) -> None:
+    """The robot's hands did not move while the screenshot was taken."""
+    moved_m = _hands_moved_m(latest.wait(), shown)
+    assert moved_m <= 2 * STILL_M, f"the hands moved {moved_m:.3f} m during the screenshot"
+
 
 @pytest.mark.skipif(find_browser() is None, reason="no Chromium installed (Debian package `chromium`)")
 def test_viewer_page_shows_the_arms_where_they_are_and_follows_them(cell, tmp_path):
     from shared.bus import BusConfig, open_client_session
 
     port = free_port()
-    cell.service("sim", "--objects", "book")
+    # no receiver comes: the handover must not time out (and the sim reset the arms) mid-test
+    cell.service("sim", "--objects", "book", "--set", "episode.timeout_s=3600")
     viewer = cell.service("viewer", "--port", str(port))
     wait_for_port(port, timeout_s=120)
     assert viewer.poll() is None
@@ -116,9 +146,9 @@ def test_viewer_page_shows_the_arms_where_they_are_and_follows_them(cell, tmp_pa
                          deviceScaleFactor=1, mobile=False)
             browser.open(f"http://127.0.0.1:{port}")
             drawn_arms(browser, tmp_path / "loading.png")
-            time.sleep(1.0)
-            before = latest.wait()  # the robot holds still: this is the pose the screenshot shows
+            before = latest.still()  # this is the pose the screenshot shows
             first = drawn_arms(browser, tmp_path / "before.png")
+            _assert_held(latest, before)
 
             # bend both elbows (j4) and turn both wrists (j6): the arms visibly move
             q = np.array(before.q)
@@ -129,9 +159,9 @@ def test_viewer_page_shows_the_arms_where_they_are_and_follows_them(cell, tmp_pa
                 stamp = time.time()
                 command.put(encode(RobotCommand(q=tuple(q), gripper=before.gripper, stamp=stamp, origin=stamp)))
                 time.sleep(0.3)
-            time.sleep(3.0)
-            after = latest.wait()
+            after = latest.still()
             second = drawn_arms(browser, tmp_path / "after.png")
+            _assert_held(latest, after)
             # bad input on the bus: the viewer counts it and goes on
             session.put(f"handover/{cell.cell}/event/handover_start", encode(Event(
                 kind="handover_start", detail={"index": 9, "depth_m": "deep"}, stamp=time.time(), origin=time.time())))
