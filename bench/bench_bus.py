@@ -20,7 +20,10 @@ source and the receiver both in it, through the same router). The cases alternat
 ``--repeat`` runs each, in one run of this script. Per run: the receiver's CPU time (all
 its threads) over the window per message, and the latency from the message's stamp to
 the moment the callback (zenoh) or the service loop (node) has it. Everything else is the
-project's bus configuration (``config/handover.yaml``: inbox, stale age).
+project's bus configuration (``config/handover.yaml``: inbox, stale age, Zenoh's threads).
+Beside them, in peer mode, the zenoh and node receivers once more on Zenoh's default six
+threads (``ZENOH_RUNTIME`` in the receiver's environment) instead of ``bus.zenoh_runtime``:
+what the choice of threads costs per message.
 Writes bench/results/bus.json. Usage: python bench/bench_bus.py [--rate 240] [--seconds 8] [--repeat 3]
 """
 
@@ -28,6 +31,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import subprocess
 import sys
 import tempfile
@@ -50,6 +54,10 @@ from common import load_average, write_results  # noqa: E402
 
 VARIANTS = ("zenoh", "node", "stage")
 MODES = {"peer": "zenoh/service-peer.json5", "client": "zenoh/service.json5"}
+ZENOH_DEFAULT_THREADS = "(rx: (worker_threads: 2))"
+"""A ``ZENOH_RUNTIME`` that keeps Zenoh's own thread layout (what ``zenoh-default`` leaves
+alone); set in the environment it takes precedence over ``bus.zenoh_runtime``."""
+COMPARED_VARIANTS = ("zenoh", "node")
 CELL = "busbench"
 WARMUP_MESSAGES = 100  # the receiver's window opens after these (sessions and routes settled)
 
@@ -105,11 +113,14 @@ def receive(variant: str, mode: str, endpoint: str, seconds: float) -> dict[str,
                            "p99": round(float(np.percentile(lat_ms, 99)), 3)}}
 
 
-def one_run(variant: str, mode: str, endpoint: str, rate_hz: float, seconds: float) -> dict[str, float]:
-    """Start a receiver, feed it until it reports, return its report."""
+def one_run(variant: str, mode: str, endpoint: str, rate_hz: float, seconds: float,
+            zenoh_runtime: str | None = None) -> dict[str, float]:
+    """Start a receiver (with ``zenoh_runtime`` as its ``ZENOH_RUNTIME``, else on
+    ``bus.zenoh_runtime``), feed it until it reports, return its report."""
+    env = dict(os.environ) if zenoh_runtime is None else {**os.environ, "ZENOH_RUNTIME": zenoh_runtime}
     receiver = subprocess.Popen(
         [sys.executable, __file__, "--role", variant, "--mode", mode, "--endpoint", endpoint, "--seconds", str(seconds)],
-        stdout=subprocess.PIPE, text=True, cwd=ROOT)
+        stdout=subprocess.PIPE, text=True, cwd=ROOT, env=env)
     assert receiver.stdout is not None
     if receiver.stdout.readline().strip() != "ready":
         raise RuntimeError(f"{variant} receiver did not start (exit {receiver.wait()})")
@@ -127,6 +138,12 @@ def one_run(variant: str, mode: str, endpoint: str, rate_hz: float, seconds: flo
     return report
 
 
+def _median(rows: list[dict]) -> dict[str, float]:
+    return {"cpu_us_per_message": float(np.median([r["cpu_us_per_message"] for r in rows])),
+            "latency_p50_ms": float(np.median([r["latency_ms"]["p50"] for r in rows])),
+            "latency_p99_ms": float(np.median([r["latency_ms"]["p99"] for r in rows]))}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--rate", type=float, default=240.0, help="messages per second")
@@ -142,6 +159,7 @@ def main() -> None:
     load_before = load_average()
     cases = [(mode, variant) for mode in MODES for variant in VARIANTS]
     runs: dict[str, dict[str, list[dict]]] = {mode: {variant: [] for variant in VARIANTS} for mode in MODES}
+    on_default_threads: dict[str, list[dict]] = {variant: [] for variant in COMPARED_VARIANTS}  # peer mode
     with tempfile.TemporaryDirectory() as tmp:
         cell = LocalCell(log_dir=Path(tmp), cell=CELL)
         cell.start_router()
@@ -150,13 +168,14 @@ def main() -> None:
                 for mode, variant in cases:
                     runs[mode][variant].append(one_run(variant, mode, cell.endpoint, args.rate, args.seconds))
                     print(mode, variant, runs[mode][variant][-1], flush=True)
+                    if mode == "peer" and variant in COMPARED_VARIANTS:
+                        on_default_threads[variant].append(one_run(variant, mode, cell.endpoint, args.rate, args.seconds,
+                                                                   zenoh_runtime=ZENOH_DEFAULT_THREADS))
+                        print(mode, variant, "zenoh-default threads", on_default_threads[variant][-1], flush=True)
         finally:
             cell.stop()
-    medians = {mode: {variant: {"cpu_us_per_message": float(np.median([r["cpu_us_per_message"] for r in rows])),
-                                "latency_p50_ms": float(np.median([r["latency_ms"]["p50"] for r in rows])),
-                                "latency_p99_ms": float(np.median([r["latency_ms"]["p99"] for r in rows]))}
-                      for variant, rows in by_variant.items()}
-               for mode, by_variant in runs.items()}
+    medians = {mode: {variant: _median(rows) for variant, rows in by_variant.items()} for mode, by_variant in runs.items()}
+    default_threads = {variant: _median(rows) for variant, rows in on_default_threads.items()}
     results = {
         "rate_hz": args.rate, "seconds": args.seconds, "repeat": args.repeat, "modes": MODES,
         "default_mode_config": load_config()["bus"]["zenoh_config"],
@@ -168,6 +187,11 @@ def main() -> None:
                                       for mode, m in medians.items()},
         "ratio_cpu_node_peer_over_client": round(medians["peer"]["node"]["cpu_us_per_message"]
                                                  / medians["client"]["node"]["cpu_us_per_message"], 2),
+        "zenoh_runtime": load_config()["bus"]["zenoh_runtime"],
+        "peer_on_zenoh_default_threads": {"runs": on_default_threads, "median": default_threads,
+                                          "ratio_cpu_configured_over_default": {
+                                              v: round(medians["peer"][v]["cpu_us_per_message"] / m["cpu_us_per_message"], 2)
+                                              for v, m in default_threads.items()}},
     }
     write_results("bus", results)
     print(json.dumps(results, indent=2))

@@ -43,6 +43,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from shared.bus import BusConfig, open_client_session  # noqa: E402
+from shared.bus.session import ZENOH_RUNTIMES  # noqa: E402
+from shared.config import load_config  # noqa: E402
 from shared.contract import HandoverEnd, RobotCommand, ServiceStats, decode  # noqa: E402
 from shared.contract.trace import stage_latencies  # noqa: E402
 from services.cli.demo.cell import LocalCell  # noqa: E402
@@ -153,10 +155,21 @@ def _start_floor(endpoint: str, mode: str, prefix: str, rate_hz: float,
     ``mesh``) the relays of ``FLOOR_ON_ROBOT_HOST`` on that one."""
     script = str(ROOT / "bench" / "relay_chain.py")
     at = lambda i: robot_host if robot_host is not None and i in FLOOR_ON_ROBOT_HOST else endpoint  # noqa: E731
-    relays = [subprocess.Popen([sys.executable, script, at(i), mode, prefix, "relay", str(i)])
+    env = _floor_env()
+    relays = [subprocess.Popen([sys.executable, script, at(i), mode, prefix, "relay", str(i)], env=env)
               for i in range(RELAYS)]
     time.sleep(1.0)  # relays subscribed before the source starts
-    return relays + [subprocess.Popen([sys.executable, script, endpoint, mode, prefix, "source", str(rate_hz)])]
+    return relays + [subprocess.Popen([sys.executable, script, endpoint, mode, prefix, "source", str(rate_hz)], env=env)]
+
+
+def _floor_env() -> dict[str, str]:
+    """The floor's processes run on the Zenoh threads the services run on (``bus.zenoh_runtime``),
+    so the ratio compares the stages' cost, not two runtime layouts."""
+    env = dict(os.environ)
+    spec = ZENOH_RUNTIMES[BusConfig.from_tree(load_config()).zenoh_runtime]
+    if spec is not None:
+        env.setdefault("ZENOH_RUNTIME", spec)
+    return env
 
 
 def machine_ticks() -> tuple[int, int]:

@@ -244,8 +244,14 @@ def bus() -> str:
                 f"{data['ratio_cpu_node_over_zenoh'][name]:.2f}); stamp to loop {node['latency_p50_ms']:.2f} / "
                 f"{node['latency_p99_ms']:.2f} ms")
 
+    threads = data["peer_on_zenoh_default_threads"]
+    compared = (f"; on Zenoh's default six threads instead of `{data['zenoh_runtime']}` (peer): inbox "
+                f"{threads['median']['node']['cpu_us_per_message']:.0f} µs, plain callback "
+                f"{threads['median']['zenoh']['cpu_us_per_message']:.0f} µs (ratio {data['zenoh_runtime']} / default: "
+                f"{threads['ratio_cpu_configured_over_default']['node']:.2f}, "
+                f"{threads['ratio_cpu_configured_over_default']['zenoh']:.2f})")
     return (f"| receiving one message, {data['rate_hz']:g} Hz through a loopback router, CPU per message (median of "
-            f"{data['repeat']} runs each) | {'; '.join(mode(name) for name in data['median'])}; load average "
+            f"{data['repeat']} runs each) | {'; '.join(mode(name) for name in data['median'])}{compared}; load average "
             f"{_loads(data['load_average']['before'][:1], data['load_average']['after'][:1])} | `bench/bench_bus.py` |")
 
 

@@ -12,6 +12,7 @@ bus:
   inbox_depth: 64                     # newest messages kept per service
   connect_wait_s: 30.0                # services wait this long for the router at start
   credentials: null                   # user:password file for a secured router (docs/security.md)
+  zenoh_runtime: one-thread           # Zenoh's threads per process: one-thread, or zenoh-default (six; docs/latency.md)
 
 router:
   listen: tcp/127.0.0.1:7447

@@ -46,6 +46,7 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
     import zenoh
 
     from shared.bus import BusConfig
+    from shared.bus.session import use_zenoh_runtime
     from shared.config import section
     from shared.contract import alive_key
     from shared.runtime import stop_on_signals
@@ -57,6 +58,7 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
     stop = threading.Event()
     stop_on_signals(stop)
     mesh = list(args.mesh if args.mesh is not None else config.mesh)
+    use_zenoh_runtime(bus.zenoh_runtime)
     session = zenoh.open(_zenoh_config(config, bus.config_dir, listen, users_file, mesh))
     token = session.liveliness().declare_token(alive_key(bus.cell, "router"))
     linked = f", linked to {', '.join(mesh)}" if mesh else ""

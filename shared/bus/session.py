@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import logging
+import os
 import time
 from collections.abc import Iterable
 from dataclasses import dataclass
@@ -23,6 +24,18 @@ from shared.errors import ConfigError
 
 LOG = logging.getLogger(__name__)
 
+ZENOH_RUNTIMES = {
+    "one-thread": "(rx: (handover: app), acc: (handover: app), tx: (handover: app), net: (handover: app), "
+                  "app: (worker_threads: 1))",
+    "zenoh-default": None,
+}
+"""``bus.zenoh_runtime``: the threads a process's Zenoh runs on (its ``ZENOH_RUNTIME``).
+Zenoh's default is six worker threads per process (receive 2, transmit, accept, network,
+application); every sample handed between them is a thread wake-up, and on a small machine
+holding a dozen such processes those wake-ups cost more than the samples. ``one-thread``
+runs all of them on one: each process's CPU and the pipeline's latency drop (measured in
+docs/latency.md). A ``ZENOH_RUNTIME`` already in the environment is left as it is."""
+
 
 @dataclass(frozen=True)
 class BusConfig:
@@ -37,12 +50,15 @@ class BusConfig:
     max_age_s: float = 1.0
     inbox_depth: int = 64
     credentials: str | None = None  # user:password file for a secured router (credentials.py)
+    zenoh_runtime: str = "one-thread"  # a key of ZENOH_RUNTIMES
 
     def __post_init__(self) -> None:
         try:
             check_name("cell", self.cell)
         except Exception as error:
             raise ConfigError(str(error)) from None
+        if self.zenoh_runtime not in ZENOH_RUNTIMES:
+            raise ConfigError(f"bus.zenoh_runtime must be one of {', '.join(ZENOH_RUNTIMES)}, got {self.zenoh_runtime!r}")
         if (
             self.stats_period_s <= 0
             or self.max_age_s < 0
@@ -61,6 +77,14 @@ class BusConfig:
         raw.setdefault("cell", tree.get("cell", cls.cell))
         raw.setdefault("config_dir", tree.get("config_dir", cls.config_dir))
         return build(cls, raw, where="bus")
+
+
+def use_zenoh_runtime(name: str) -> None:
+    """Choose this process's Zenoh threads (``ZENOH_RUNTIMES``) before its first session:
+    Zenoh reads ``ZENOH_RUNTIME`` once, when it first starts its runtimes."""
+    spec = ZENOH_RUNTIMES[name]
+    if spec is not None:
+        os.environ.setdefault("ZENOH_RUNTIME", spec)
 
 
 def zenoh_config(file: str | Path, config_dir: str | Path, **overrides: Any) -> zenoh.Config:
@@ -88,6 +112,7 @@ def open_client_session(config: BusConfig, *, wait_s: float = 0.0) -> zenoh.Sess
     for endpoint in config.connect:
         _check_endpoint(endpoint)
     identity = None if config.credentials is None else read_credentials(config.credentials)
+    use_zenoh_runtime(config.zenoh_runtime)
     deadline = time.monotonic() + wait_s
     while True:
         zconfig = zenoh_config(
