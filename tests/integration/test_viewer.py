@@ -69,6 +69,29 @@ def arm_pixels_near(mask: np.ndarray, point: np.ndarray, radius_px: int = 45) ->
     return int(mask[max(v - radius_px, 0):v + radius_px, max(u - radius_px, 0):u + radius_px].sum())
 
 
+HAND_DRAWN_PX = 300  # arm pixels around a hand's projection when the arm is drawn there (~3 000 seen)
+FOLLOW_S = 30.0
+
+
+def shown_at(browser: HeadlessChromium, path, state: RobotState) -> np.ndarray:
+    """The arm mask of the first screenshot that shows both hands where ``state`` has them,
+    within ``FOLLOW_S``: with software WebGL on a loaded machine the page can draw a pose a
+    moment old (seen twice, once in CI: 197 and 254 pixels at a hand of a robot that had
+    held still for a second, where ~3 000 is usual), so the test asserts that the page
+    catches up, not that it already has."""
+    deadline = time.monotonic() + FOLLOW_S
+    while True:
+        mask = drawn_arms(browser, path)
+        near = [arm_pixels_near(mask, np.array(hand)) for hand in (state.hands.left, state.hands.right)]
+        if min(near) > HAND_DRAWN_PX:
+            return mask
+        assert time.monotonic() < deadline, (
+            f"after {FOLLOW_S} s the page still does not draw the hands at {state.hands} "
+            f"(pixels {[project(np.array(h)) for h in (state.hands.left, state.hands.right)]}): "
+            f"{near} arm pixels near them; last screenshot {path}")
+        time.sleep(1.0)
+
+
 STILL_M = 0.01  # a hand moving less than this moves a few pixels, well within arm_pixels_near's radius
 
 
@@ -133,8 +156,9 @@ def test_viewer_page_shows_the_arms_where_they_are_and_follows_them(cell, tmp_pa
     from shared.bus import BusConfig, open_client_session
 
     port = free_port()
-    # no receiver comes: the handover must not time out (and the sim reset the arms) mid-test
-    cell.service("sim", "--objects", "book", "--set", "episode.timeout_s=3600")
+    # no handover starts: nothing resets the arms mid-test, and they hold no object that
+    # would resist the commanded motion and keep them creeping after it
+    cell.service("sim", "--await-trials")
     viewer = cell.service("viewer", "--port", str(port))
     wait_for_port(port, timeout_s=120)
     assert viewer.poll() is None
@@ -146,8 +170,8 @@ def test_viewer_page_shows_the_arms_where_they_are_and_follows_them(cell, tmp_pa
                          deviceScaleFactor=1, mobile=False)
             browser.open(f"http://127.0.0.1:{port}")
             drawn_arms(browser, tmp_path / "loading.png")
-            before = latest.still()  # this is the pose the screenshot shows
-            first = drawn_arms(browser, tmp_path / "before.png")
+            before = latest.still()
+            first = shown_at(browser, tmp_path / "before.png", before)
             _assert_held(latest, before)
 
             # bend both elbows (j4) and turn both wrists (j6): the arms visibly move
@@ -160,7 +184,7 @@ def test_viewer_page_shows_the_arms_where_they_are_and_follows_them(cell, tmp_pa
                 command.put(encode(RobotCommand(q=tuple(q), gripper=before.gripper, stamp=stamp, origin=stamp)))
                 time.sleep(0.3)
             after = latest.still()
-            second = drawn_arms(browser, tmp_path / "after.png")
+            second = shown_at(browser, tmp_path / "after.png", after)
             _assert_held(latest, after)
             # bad input on the bus: the viewer counts it and goes on
             session.put(f"handover/{cell.cell}/event/handover_start", encode(Event(
@@ -173,10 +197,6 @@ def test_viewer_page_shows_the_arms_where_they_are_and_follows_them(cell, tmp_pa
     viewer.send_signal(signal.SIGTERM)
     assert viewer.wait(timeout=15) == 0
 
-    assert first.sum() > ARMS_DRAWN_PX and second.sum() > ARMS_DRAWN_PX, (first.sum(), second.sum())
-    for state, mask in ((before, first), (after, second)):
-        for hand in (state.hands.left, state.hands.right):
-            assert arm_pixels_near(mask, np.array(hand)) > 300, (hand, project(np.array(hand)))
     moved_m = max(np.linalg.norm(np.subtract(after.hands.left, before.hands.left)),
                   np.linalg.norm(np.subtract(after.hands.right, before.hands.right)))
     assert moved_m > 0.05, moved_m  # the robot did move
