@@ -43,7 +43,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from shared.bus import BusConfig, open_client_session  # noqa: E402
-from shared.bus.session import ZENOH_RUNTIMES  # noqa: E402
+from shared.bus.session import use_zenoh_runtime  # noqa: E402
 from shared.config import load_config  # noqa: E402
 from shared.contract import HandoverEnd, RobotCommand, ServiceStats, decode  # noqa: E402
 from shared.contract.trace import stage_latencies  # noqa: E402
@@ -166,9 +166,7 @@ def _floor_env() -> dict[str, str]:
     """The floor's processes run on the Zenoh threads the services run on (``bus.zenoh_runtime``),
     so the ratio compares the stages' cost, not two runtime layouts."""
     env = dict(os.environ)
-    spec = ZENOH_RUNTIMES[BusConfig.from_tree(load_config()).zenoh_runtime]
-    if spec is not None:
-        env.setdefault("ZENOH_RUNTIME", spec)
+    use_zenoh_runtime(BusConfig.from_tree(load_config()).zenoh_runtime, env)
     return env
 
 

@@ -49,17 +49,9 @@ impl Forward {
         self.k
     }
 
-    pub fn max_steps(&self) -> usize {
-        self.max_steps
-    }
-
     /// Bytes carried from one step to the next (the window and the next segment starts).
     pub fn state_bytes(&self) -> usize {
         (self.weights.len() + self.next_start.len()) * std::mem::size_of::<f64>()
-    }
-
-    pub fn init(&self) -> &[f64] {
-        &self.init
     }
 
     /// Forget every observation: the next step starts from the prior.

@@ -149,16 +149,6 @@ impl OnlineHsmm {
         self.forward.state_bytes()
     }
 
-    /// The prior h (init), which a restart returns.
-    #[getter]
-    fn init(&self) -> Vec<f64> {
-        self.forward.init().to_vec()
-    }
-
-    #[getter]
-    fn duration_steps(&self) -> usize {
-        self.forward.max_steps()
-    }
 }
 
 #[pymodule]

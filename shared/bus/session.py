@@ -10,7 +10,7 @@ import json
 import logging
 import os
 import time
-from collections.abc import Iterable
+from collections.abc import Iterable, MutableMapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -79,12 +79,13 @@ class BusConfig:
         return build(cls, raw, where="bus")
 
 
-def use_zenoh_runtime(name: str) -> None:
-    """Choose this process's Zenoh threads (``ZENOH_RUNTIMES``) before its first session:
-    Zenoh reads ``ZENOH_RUNTIME`` once, when it first starts its runtimes."""
+def use_zenoh_runtime(name: str, env: MutableMapping[str, str] = os.environ) -> None:
+    """Choose the Zenoh threads (``ZENOH_RUNTIMES``) of this process, before its first
+    session (Zenoh reads ``ZENOH_RUNTIME`` once, when it first starts its runtimes), or of a
+    process to be started with ``env``."""
     spec = ZENOH_RUNTIMES[name]
     if spec is not None:
-        os.environ.setdefault("ZENOH_RUNTIME", spec)
+        env.setdefault("ZENOH_RUNTIME", spec)
 
 
 def zenoh_config(file: str | Path, config_dir: str | Path, **overrides: Any) -> zenoh.Config:
