@@ -11,7 +11,7 @@ Nothing in ``shared`` imports from here.
 import importlib
 from types import ModuleType
 
-SERVICE_NAMES = ("router", "mocap", "hsmm", "baseline", "grip", "ik", "sim", "recorder", "franka", "viewer")
+SERVICE_NAMES = ("router", "mocap", "hsmm", "baseline", "grip", "ik", "chain", "sim", "recorder", "franka", "viewer")
 
 
 def service_module(name: str) -> ModuleType:

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any
 from shared.errors import ConfigError
 
 if TYPE_CHECKING:
-    from shared.bus import Node
+    from shared.bus import Counters, Node
 
 
 def configure_logging(level: str = "INFO") -> None:
@@ -42,16 +42,30 @@ def stop_on_signals(stop: threading.Event) -> None:
 def service_node(service: str, tree: dict[str, Any]) -> Iterator[Node]:
     """Open a service's node from the configuration tree, stopping on SIGINT/SIGTERM."""
     from shared.bus import BusConfig, Node
-    from shared.recording.provenance import Provenance, config_key
 
     bus = BusConfig.from_tree(tree)
     with Node(service, bus) as node:
         stop_on_signals(node.stop)
-        node.answer_queries(config_key(bus.cell, service), Provenance.of(service, tree).to_json().encode())
+        _answer_provenance(node, service, tree)
         logging.getLogger(f"handover.{service}").info(
             "%s up in cell %s via %s", service, bus.cell, ", ".join(bus.connect)
         )
         yield node
+
+
+def host_service(node: Node, service: str, tree: dict[str, Any]) -> Counters:
+    """Another service in ``node``'s process (``services.chain``): its liveliness token, its
+    ``stats/<service>`` from the counters returned, and its provenance for the recorder."""
+    counters = node.host(service)
+    _answer_provenance(node, service, tree)
+    logging.getLogger(f"handover.{node.service}").info("%s runs in this process", service)
+    return counters
+
+
+def _answer_provenance(node: Node, service: str, tree: dict[str, Any]) -> None:
+    from shared.recording.provenance import Provenance, config_key
+
+    node.answer_queries(config_key(node.config.cell, service), Provenance.of(service, tree).to_json().encode())
 
 
 class Ticker:

@@ -78,6 +78,14 @@ def received_s(message: Message) -> float | None:
     return getattr(message, _RECEIVED_S, None)
 
 
+def handed_over(message: M) -> M:
+    """``message`` (as published here) received now by a stage in the same process: the
+    time a stage hosted beside its producer takes it in (``services.chain``), so its trace
+    row spans its own step as a row of a stage in a process of its own would."""
+    object.__setattr__(message, _RECEIVED_S, time.time())
+    return message
+
+
 _STAMP_SPECS = {f.name: f.metadata["spec"] for f in fields(Message) if f.name in ("seq", "stamp", "origin", "trace")}
 
 
@@ -143,21 +151,33 @@ class Node:
         self._publishers: list[Publisher] = []
         self._stats_thread: threading.Thread | None = None
         self._arrival_listeners: dict[type[Message], list[Callable[[], None]]] = {}
+        self._hosted: dict[str, tuple[Counters, Publisher]] = {}  # service -> its counters, its stats
 
     def __enter__(self) -> Node:
         self._session = open_client_session(self.config, wait_s=self.config.connect_wait_s)
-        self._declared.append(
-            self._session.liveliness().declare_token(alive_key(self.config.cell, self.service))
-        )
-        stats = Publisher(  # not counted: the counters describe the service's own traffic
-            self.session.declare_publisher(self.key(ServiceStats, self.service)), None
-        )
-        self._publishers.append(stats)
-        self._stats_thread = threading.Thread(
-            target=self._publish_stats, args=(stats,), name=f"{self.service}-stats", daemon=True
-        )
+        self._announce(self.service, self.counters)
+        self._stats_thread = threading.Thread(target=self._publish_stats, name=f"{self.service}-stats", daemon=True)
         self._stats_thread.start()
         return self
+
+    def host(self, service: str) -> Counters:
+        """Announce another service that runs in this process (``services.chain``): its
+        liveliness token, and ``stats/<service>`` from counters of its own (returned), so
+        tools see each hosted service as they would see it in a process of its own."""
+        service = check_name("service", service)
+        if service in self._hosted:
+            raise ValueError(f"service {service!r} is already on this node")
+        counters = Counters()
+        self._announce(service, counters)
+        return counters
+
+    def _announce(self, service: str, counters: Counters) -> None:
+        self._declared.append(self.session.liveliness().declare_token(alive_key(self.config.cell, service)))
+        stats = Publisher(  # not counted: the counters describe the service's own traffic
+            self.session.declare_publisher(self.key(ServiceStats, service)), None
+        )
+        self._publishers.append(stats)
+        self._hosted[service] = (counters, stats)
 
     def __exit__(self, *exc_info: object) -> None:
         self.close()
@@ -171,9 +191,13 @@ class Node:
     def key(self, message_type: type[Message], suffix: str | None = None) -> str:
         return topic_key(self.config.cell, message_type, suffix)
 
-    def publisher(self, message_type: type[Message], suffix: str | None = None) -> Publisher:
+    def publisher(self, message_type: type[Message], suffix: str | None = None, *,
+                  service: str | None = None) -> Publisher:
+        """A publisher on ``message_type``'s key; ``service``: a hosted service's (:meth:`host`),
+        counted in its counters and named in the trace rows it adds."""
+        service = self.service if service is None else service
         publisher = Publisher(
-            self.session.declare_publisher(self.key(message_type, suffix)), self.counters, self.service
+            self.session.declare_publisher(self.key(message_type, suffix)), self._hosted[service][0], service
         )
         self._publishers.append(publisher)
         return publisher
@@ -284,10 +308,11 @@ class Node:
             self._inbox.popleft()
         self.counters.add("dropped_stale")
 
-    def _publish_stats(self, stats: Publisher) -> None:
+    def _publish_stats(self) -> None:
         while not self.stop.wait(self.config.stats_period_s):
             try:
-                stats.put(ServiceStats(service=self.service, counters=self.counters.snapshot()))
+                for service, (counters, stats) in list(self._hosted.items()):
+                    stats.put(ServiceStats(service=service, counters=counters.snapshot()))
             except zenoh.ZError:
                 return
 
@@ -305,5 +330,6 @@ class Node:
             publisher.undeclare()
         self._declared.clear()
         self._publishers.clear()
+        self._hosted.clear()
         self._session.close()
         self._session = None

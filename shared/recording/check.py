@@ -38,8 +38,9 @@ from shared.recording.provenance import (
     sha256_of,
 )
 from shared.recording.reading import load_recording
-from shared.recording.stages import STAGES, StageSpec, build_stage, feed_order, input_topic
+from shared.recording.stages import STAGES, StageSpec, feed_order, input_topic
 from shared.stages import EVENT_INPUT, Stage
+from shared.stages.registry import build_stage
 
 DEFAULT_TOLERANCE = 1e-9
 

@@ -1,27 +1,20 @@
 """Which stage produced a recorded output, and rebuilding that stage from its configuration.
 
 Each service runs the stage its ``shared.stages`` module builds from the
-configuration tree (``hsmm_stage(tree)``, ...), so the check builds exactly what the
-service built. The recorded ``inputs`` of an output name the messages to feed it,
-in the order the service consumed them: the handover start when it changed, the
-state the IK captured the grip from, the newest state, then the stage's own input.
+configuration tree (``hsmm_stage(tree)``, ...; ``shared.stages.registry``), so the check
+builds exactly what the service built. The recorded ``inputs`` of an output name the
+messages to feed it, in the order the service consumed them: the handover start when it
+changed, the state the IK captured the grip from, the newest state, then the stage's own
+input.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
-from typing import Any
 
 from shared.contract import GripPlan, HandsPlan, Message, ReceiverHands, RobotCommand
-from shared.errors import ConfigError
-from shared.stages import EVENT_INPUT, HOLD_INPUT, Stage
-from shared.stages.grip import grip_stage
-from shared.stages.ik import ik_stage
-from shared.stages.planning import baseline_stage, hsmm_stage
-
-BUILDERS: dict[str, Callable[[dict[str, Any]], Stage]] = {
-    "hsmm": hsmm_stage, "baseline": baseline_stage, "grip": grip_stage, "ik": ik_stage}
+from shared.stages import EVENT_INPUT, HOLD_INPUT
 
 
 @dataclass(frozen=True)
@@ -42,14 +35,6 @@ STAGES: tuple[StageSpec, ...] = (
     StageSpec(GripPlan, HandsPlan, lambda plan: "grip"),
     StageSpec(RobotCommand, GripPlan, lambda command: "ik"),
 )
-
-
-def build_stage(service: str, tree: dict[str, Any]) -> Stage:
-    """The stage the service named ``service`` runs with ``tree``."""
-    builder = BUILDERS.get(service)
-    if builder is None:
-        raise ConfigError(f"no stage to rebuild for {service!r}; known: {', '.join(sorted(BUILDERS))}")
-    return builder(tree)
 
 
 def feed_order(inputs: dict[str, int], primary_topic: str, event_changed: bool) -> Iterator[str]:

@@ -44,7 +44,7 @@ def test_each_identity_publishes_only_contract_keys_and_ik_alone_commands_the_ro
             if "/alive/" not in key and not key.endswith("event/*"):
                 message_type_for_key(key.replace("*", "cell0", 1))  # a key of the contract
     commanders = {user for user, keys in publishes.items() if "handover/*/robot/command" in keys}
-    assert commanders == {"ik"}
+    assert commanders == {"ik", "chain"}  # chain: ik in one process with the other stages
     assert "observer" not in publishes and "recorder" in publishes
     # the robot's state comes from the simulator or the driver of real arms in its place, nobody else
     assert {user for user, keys in publishes.items() if "handover/*/robot/state" in keys} == {"sim", "franka"}

@@ -20,8 +20,9 @@ import pytest
 from services import SERVICE_NAMES
 from tests.unit.test_import_graph import REPO, _is_type_checking, _modules, import_graph
 
-HEAVY = {"mujoco": {"sim", "franka"}, "cvxpy": {"grip"}, "matplotlib": set()}
-"""Heavy library -> the services allowed to load it (franka: the holding postures come from the MuJoCo scene)."""
+HEAVY = {"mujoco": {"sim", "franka"}, "cvxpy": {"grip", "chain"}, "matplotlib": set()}
+"""Heavy library -> the services allowed to load it (franka: the holding postures come from the MuJoCo
+scene; chain: it runs grip)."""
 
 
 def _reachable(service: str) -> set[str]:

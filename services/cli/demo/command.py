@@ -26,6 +26,8 @@ def add_command(subparsers: argparse._SubParsersAction) -> None:
     demo = subparsers.add_parser("demo", help="run a whole simulated cell on loopback and report")
     demo.add_argument("--handovers", type=int, default=3, help="how many handovers to run")
     demo.add_argument("--controller", choices=CONTROLLERS, default="hsmm")
+    demo.add_argument("--chain", action="store_true",
+                      help="run the controller, grip and ik in one process (handover run chain; docs/topology.md)")
     demo.add_argument("--robot", choices=ROBOTS, default="sim",
                       help="sim (MuJoCo cell) or franka-sim (the franka driver on franky-sim's FR3s, docs/robot.md)")
     demo.add_argument("--receiver-height", type=float, default=None, metavar="M",
@@ -91,9 +93,11 @@ def demo_command(args: argparse.Namespace) -> int:
         if args.record:
             cell.start("recorder", "--out", str(args.record))
         cell.start("mocap", *mocap_args)
-        cell.start(args.controller)
-        cell.start("grip")
-        cell.start("ik")
+        if args.chain:
+            cell.start("chain", "--stages", f"{args.controller},grip,ik")
+        else:
+            for stage in (args.controller, "grip", "ik"):
+                cell.start(stage)
         view_url = None
         if args.view:
             view_url, view_port = _viewer_url(tree)

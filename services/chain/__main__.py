@@ -1,0 +1,3 @@
+from services.launch import service_main
+
+raise SystemExit(service_main("chain"))
