@@ -1,8 +1,11 @@
 """Scale on one machine: N full cells (each mocap, hsmm, grip, ik and its own sim) on one
 router at 120 Hz; p99 mocap -> robot/command and every loss for N = 1, 2, 4, 8, the
 transport floor beside them, the CPU each kind of process took, and a py-spy profile of
-one stage of cell0 (``--profile``, ik by default). Writes bench/results/cells.json.
+one stage of cell0 (``--profile``, ik by default). Each N runs twice, one after the other:
+hsmm, grip and ik as three processes per cell, and in one (``services.chain``).
+Writes bench/results/cells.json.
 Usage: python bench/bench_cells.py [--duration 10] [--cells 1 2 4 8] [--mode peer] [--profile ik]
+       [--stage-processes one-per-stage chain]
 """
 
 from __future__ import annotations
@@ -15,6 +18,9 @@ from cellrun import run
 
 from services.cli.demo.cell import CellError
 from common import write_results
+
+LAYOUTS = {"one-per-stage": False, "chain": True}
+"""``--stage-processes``: hsmm, grip and ik as three processes per cell, or in one."""
 
 
 def cpu_by_kind(cpu: dict[str, float]) -> dict[str, float]:
@@ -32,20 +38,22 @@ def main() -> None:
     parser.add_argument("--rate", type=float, default=120.0)
     parser.add_argument("--mode", default="peer", choices=["client", "peer"])
     parser.add_argument("--profile", default="ik", help="cell0's service to sample with py-spy")
+    parser.add_argument("--stage-processes", nargs="+", default=list(LAYOUTS), choices=list(LAYOUTS),
+                        help="hsmm, grip and ik as a process each, in one (services.chain), or both in turn")
     args = parser.parse_args()
     rows: list[dict[str, object]] = []
     results = {"rate_hz": args.rate, "mode": args.mode, "duration_s": args.duration, "rows": rows}
-    for n in args.cells:
+    for n, layout in ((n, layout) for n in args.cells for layout in args.stage_processes):
         try:
             case = run(cells=n, rate_hz=args.rate, duration_s=args.duration, mode=args.mode,
-                       startup_s=60.0 + 30.0 * n, profile=args.profile)
+                       startup_s=60.0 + 30.0 * n, profile=args.profile, chain=LAYOUTS[layout])
         except CellError as error:  # the machine could not even start N cells: that is the answer for N
-            rows.append({"cells": n, "failed": str(error).splitlines()[0]})
+            rows.append({"cells": n, "stage_processes": layout, "failed": str(error).splitlines()[0]})
             write_results("cells", results)
             continue
         cells = case["per_cell"].values()
         rows.append({
-            "cells": n, "load_average_during": case["load_average_during"],
+            "cells": n, "stage_processes": layout, "load_average_during": case["load_average_during"],
             "steal_percent_during": case["steal_percent_during"],
             "end_to_end_ms": case["end_to_end_ms"], "floor_ms": case["floor_ms"],
             "frames_seen": sum(c["frames_seen"] for c in cells), "frames_expected": n * int(args.rate * args.duration),
@@ -56,7 +64,8 @@ def main() -> None:
             "per_stage_cell0": case["per_cell"].get("cell0", {}).get("per_stage"),
             "profile": case.get("profile"),
         })
-        print(json.dumps({k: rows[-1][k] for k in ("cells", "end_to_end_ms", "floor_ms", "frames_without_command",
+        print(json.dumps({k: rows[-1][k] for k in ("cells", "stage_processes", "end_to_end_ms", "floor_ms",
+                                                    "frames_without_command",
                                                     "drops_total", "cpu_percent_by_kind")}), flush=True)
         write_results("cells", results)  # after each N: a later N that fails keeps the earlier rows
 

@@ -1,8 +1,10 @@
 """End to end, mocap frame -> robot/command, every service a process and the sim running,
 with the transport floor (a source and four trivial relays, same router and Zenoh mode)
 measured beside it in the same run; at 120 Hz and 1 kHz, peer (default) and client mode;
-and at 120 Hz the lab topology (``cellrun.run(mesh=True)``: two linked routers stand for the
-mocap PC and the robot PC, the cell and the floor split over them).
+each once with hsmm, grip and ik as three processes and once in one (``services.chain``,
+``cellrun.run(chain=True)``), one after the other; and at 120 Hz the lab topology
+(``cellrun.run(mesh=True)``: two linked routers stand for the mocap PC and the robot PC, the
+cell and the floor split over them).
 
 For each case it says whether the issue's targets hold: at 120 Hz p99 <= 4 ms and
 <= 1.5x the floor's p99; at 1 kHz the source sent every frame, no stage dropped or
@@ -10,7 +12,7 @@ skipped anything (cellrun.DROP_COUNTERS, summed over every service's stats), eve
 became a command but those a handover start made moot by design (cellrun.BOUNDARY_COUNTERS)
 and p99 <= one frame period. Writes bench/results/pipeline.json.
 Usage: python bench/bench_pipeline.py [--duration 10] [--fast-duration 60] [--rates 120 1000]
-       [--modes peer client] [--profile ik] [--no-mesh]
+       [--modes peer client] [--profile ik] [--no-mesh] [--no-chain]
 """
 
 from __future__ import annotations
@@ -54,19 +56,21 @@ def main() -> None:
     parser.add_argument("--profile", default=None, help="py-spy one cell0 service over the fast cases")
     parser.add_argument("--no-mesh", action="store_true",
                         help="leave out the lab topology (two linked routers, the cell split over them; 120 Hz only)")
+    parser.add_argument("--no-chain", action="store_true",
+                        help="leave out the cases with hsmm, grip and ik in one process (services.chain)")
     args = parser.parse_args()
-    topologies = (False,) if args.no_mesh else (False, True)
+    layouts = [(False, False)] + ([] if args.no_chain else [(False, True)]) + ([] if args.no_mesh else [(True, False)])
     # the slow cases first, the mesh's among them: a 1 kHz case leaves the machine loaded for a while
-    plan = sorted(((rate, mode, mesh) for rate in args.rates for mode in args.modes for mesh in topologies
+    plan = sorted(((rate, mode, mesh, chain) for rate in args.rates for mode in args.modes for mesh, chain in layouts
                    if rate <= 120 or not mesh), key=lambda case: case[0] > 120)
     cases = []
-    for rate, mode, mesh in plan:
+    for rate, mode, mesh, chain in plan:
         fast = rate > 120
         case = run(cells=1, rate_hz=rate, duration_s=args.fast_duration if fast else args.duration, mode=mode,
-                   floor=not args.no_floor, profile=args.profile if fast else None, mesh=mesh)
+                   floor=not args.no_floor, profile=args.profile if fast else None, mesh=mesh, chain=chain)
         case["verdict"] = verdict(case)
-        print(json.dumps({k: case[k] for k in ("rate_hz", "mode", "topology", "end_to_end_ms", "floor_ms",
-                                               "verdict")}), flush=True)
+        print(json.dumps({k: case[k] for k in ("rate_hz", "mode", "topology", "stage_processes", "end_to_end_ms",
+                                               "floor_ms", "verdict")}), flush=True)
         cases.append(case)
     write_results("pipeline", {"cases": _merged(cases)})
 
@@ -78,11 +82,12 @@ def _merged(cases: list[dict]) -> list[dict]:
     previous = json.loads(path.read_text(encoding="utf-8"))["cases"] if path.exists() else []
     ran = {_case_key(c) for c in cases}
     kept = [c for c in previous if _case_key(c) not in ran]
-    return sorted(cases + kept, key=lambda c: (c.get("topology") == "mesh", c["rate_hz"], c["mode"] != "peer"))
+    return sorted(cases + kept, key=lambda c: (c.get("topology") == "mesh", c["rate_hz"], c["mode"] != "peer",
+                                               c.get("stage_processes") == "chain"))
 
 
-def _case_key(case: dict) -> tuple[float, str, str]:
-    return case["rate_hz"], case["mode"], case.get("topology", "one router")
+def _case_key(case: dict) -> tuple[float, str, str, str]:
+    return case["rate_hz"], case["mode"], case.get("topology", "one router"), case.get("stage_processes", "one per stage")
 
 
 if __name__ == "__main__":

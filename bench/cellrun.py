@@ -16,6 +16,10 @@ input was lost or a tick ran late is summed (``DROP_COUNTERS``); the counters th
 Each process's CPU time over the window says where the cores went; ``profile`` samples
 one of cell0's services with py-spy for the whole window.
 
+``chain`` runs hsmm, grip and ik in one process (``services.chain``) instead of three; the
+rest, the floor and the accounting stay as they are (each hosted stage still publishes its
+own ``stats/*``).
+
 ``mesh`` runs the lab topology instead (docs/topology.md): two routers linked to each
 other stand for two hosts, the mocap PC (router, mocap, hsmm, and the observer, as a
 tool there would be) and the robot PC (its router, grip, ik, sim). The floor is split
@@ -50,6 +54,8 @@ from shared.contract.trace import stage_latencies  # noqa: E402
 from services.cli.demo.cell import LocalCell  # noqa: E402
 
 SERVICES = ("mocap", "hsmm", "grip", "ik")
+CHAINED = ("hsmm", "grip", "ik")
+"""With ``chain``: the stages ``services.chain`` runs in one process."""
 ROBOT_HOST = ("grip", "ik", "sim")
 """With ``mesh``: the services behind the second router, the robot PC's."""
 FLOOR_ON_ROBOT_HOST = (1, 2, 3)
@@ -244,12 +250,14 @@ def summarise_profile(collapsed: str, top: int = 12) -> dict[str, object]:
 
 
 def run(*, cells: int, rate_hz: float, duration_s: float, mode: str, startup_s: float = 90.0,
-        floor: bool = True, profile: str | None = None, mesh: bool = False) -> dict[str, object]:
+        floor: bool = True, profile: str | None = None, mesh: bool = False, chain: bool = False) -> dict[str, object]:
     """Start ``cells`` full pipelines on one router (``mesh``: one cell split over two linked
-    routers), measure for ``duration_s`` after warm-up.
-    Raises ``CellError`` when a service does not come up within ``startup_s``."""
+    routers; ``chain``: each cell's stages in one process), measure for ``duration_s`` after
+    warm-up. Raises ``CellError`` when a service does not come up within ``startup_s``."""
     if mesh and cells != 1:
         raise ValueError("the mesh topology runs one cell")
+    if mesh and chain:
+        raise ValueError("the mesh topology splits the stages over two hosts; a chain runs them in one process")
     overrides = ("--set", f"control.rate_hz={rate_hz:g}", "--set", f"bus.zenoh_config={MODES[mode]}")
     with tempfile.TemporaryDirectory() as tmp:
         first = LocalCell(log_dir=Path(tmp) / "cell0", cell="cell0", extra_args=overrides)
@@ -271,7 +279,12 @@ def run(*, cells: int, rate_hz: float, duration_s: float, mode: str, startup_s: 
             observer = Observer(first.endpoint, "bench/floor/4")
             for cell in pipelines:
                 for name in SERVICES:
-                    host_of(cell, name).start(name)
+                    if not chain:
+                        host_of(cell, name).start(name)
+                    elif name not in CHAINED:
+                        cell.start(name)
+                    elif name == CHAINED[0]:
+                        cell.start("chain", "--stages", ",".join(CHAINED))
             for cell in pipelines:
                 cell.wait_until_alive(observer.session, list(SERVICES), timeout_s=startup_s)
             for cell in pipelines:
@@ -291,6 +304,8 @@ def run(*, cells: int, rate_hz: float, duration_s: float, mode: str, startup_s: 
             cpu_before["observer"] = time.process_time()
             ticks_before = machine_ticks()
             stats_before = observer.stats_snapshot()
+            if chain and profile in CHAINED:
+                profile = "chain"  # the process that runs it
             if profile is not None and PY_SPY.exists():
                 profiler = _profile(processes[f"cell0/{profile}"].pid, duration_s, Path(tmp) / "profile.txt")
             observer.recording = True
@@ -339,6 +354,7 @@ def run(*, cells: int, rate_hz: float, duration_s: float, mode: str, startup_s: 
     result: dict[str, object] = {
         "cells": cells, "rate_hz": rate_hz, "duration_s": duration_s, "mode": mode,
         "topology": "mesh" if mesh else "one router",
+        "stage_processes": "chain" if chain else "one per stage",
         "load_average_during": load_during,
         "steal_percent_during": steal,
         "end_to_end_ms": end_to_end, "floor_ms": floor_ms if floor else None, "floor_relays": RELAYS if floor else 0,

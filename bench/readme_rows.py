@@ -67,7 +67,12 @@ def _slow(case: dict) -> str:
 
 
 def _one_router(case: dict) -> bool:
-    return case.get("topology", "one router") == "one router"
+    """One router, hsmm, grip and ik a process each: the default cell."""
+    return case.get("topology", "one router") == "one router" and not _chained(case)
+
+
+def _chained(case: dict) -> bool:
+    return case.get("stage_processes") == "chain"
 
 
 def pipeline() -> str:
@@ -82,7 +87,7 @@ def pipeline() -> str:
 
 
 def pipeline_mesh() -> str:
-    cases = [c for c in _load("pipeline")["cases"] if not _one_router(c)]
+    cases = [c for c in _load("pipeline")["cases"] if c.get("topology") == "mesh"]
 
     def case(c: dict) -> str:
         ended = c["per_cell"]["cell0"].get("handovers_ended", {})
@@ -112,18 +117,33 @@ def pipeline_fast() -> str:
             f"CPU-bound, see docs/latency.md | `bench/bench_pipeline.py` |")
 
 
+def pipeline_chain() -> str:
+    cases = [c for c in _load("pipeline")["cases"] if _chained(c)]
+    measured = [_slow(c) if c["rate_hz"] <= 120 else f"{c['rate_hz']:g} Hz {_fast(c)}" for c in cases]
+    cpu = ", ".join(f"{c['rate_hz']:g} Hz {c['mode']} {c['cpu_percent_of_one_core'].get('cell0/chain', 0):.0f}%"
+                    for c in cases)
+    return (f"| the same with hsmm, grip and ik in one process (`handover run chain`) | "
+            f"{'; '.join(measured)}; the chain process's CPU (% of one core): {cpu}; load average "
+            f"{_loads(*(c['load_average_during'] for c in cases))}{_steal(cases)}, see docs/topology.md | "
+            f"`bench/bench_pipeline.py` |")
+
+
 def cells() -> str:
     data = _load("cells")
-    parts = []
+    layouts: dict[str, list[str]] = {}
     for row in data["rows"]:
+        parts = layouts.setdefault(row.get("stage_processes", "one-per-stage"), [])
         if "failed" in row:
             parts.append(f"{row['cells']}: did not start ({row['failed']})")
             continue
         lost = row["frames_without_command"] + sum(row["drops_total"].values())
-        parts.append(f"{row['cells']}: {_ms(row['end_to_end_ms'])}, {_sent(row)}, {lost} lost/dropped")
+        cpu = sum(row["cpu_percent_by_kind"].values())
+        parts.append(f"{row['cells']}: {_ms(row['end_to_end_ms'])}, {_sent(row)}, {lost} lost/dropped, CPU {cpu:.0f}%")
     load = _loads(*(row.get("load_average_during", []) for row in data["rows"]))
-    return (f"| N full cells on one router, {data['rate_hz']:g} Hz, {data['mode']} (p50 / p99 end to end) | "
-            f"{'; '.join(parts)}; load average {load}{_steal(data['rows'])}; CPU-bound from 2 cells on, see docs/latency.md | "
+    measured = "; ".join(f"{layout.replace('-', ' ')}: {', '.join(parts)}" for layout, parts in layouts.items())
+    return (f"| N full cells on one router, {data['rate_hz']:g} Hz, {data['mode']} (p50 / p99 end to end; hsmm, grip "
+            f"and ik one process per stage, or per cell) | "
+            f"{measured}; load average {load}{_steal(data['rows'])}; CPU-bound from 2 cells on, see docs/latency.md | "
             f"`bench/bench_cells.py` |")
 
 
@@ -255,7 +275,7 @@ def bus() -> str:
             f"{_loads(data['load_average']['before'][:1], data['load_average']['after'][:1])} | `bench/bench_bus.py` |")
 
 
-ROWS: list[Callable[[], str]] = [bus, hsmm_step, grip_step, ik_step, demo_hsmm, demo_baseline, demo_replay, pipeline, pipeline_mesh, pipeline_fast, cells,
+ROWS: list[Callable[[], str]] = [bus, hsmm_step, grip_step, ik_step, demo_hsmm, demo_baseline, demo_replay, pipeline, pipeline_mesh, pipeline_fast, pipeline_chain, cells,
                                  startup]
 
 

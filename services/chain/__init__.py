@@ -6,7 +6,7 @@ token, ``stats/<service>`` and provenance, so ``handover list``, the recorder an
 ``handover check`` see hsmm, grip and ik as ever. What changes is the path between them:
 a stage's output is published for everyone else and handed to the next stage in the
 process directly, and ``robot/state`` is received once for all three. On a 2-core machine
-that saves about a sixth of a core per cell and a hop per stage (docs/topology.md).
+that saved about a fifth of a core per cell and halved p99 at 120 Hz (docs/topology.md).
 
 What it gives up: the stages no longer fail and restart one by one. A fault in one ends
 the process, and with it the other stages and their state (the HSMM's filter, the grip
