@@ -151,7 +151,7 @@ class Node:
         self._publishers: list[Publisher] = []
         self._stats_thread: threading.Thread | None = None
         self._arrival_listeners: dict[type[Message], list[Callable[[], None]]] = {}
-        self._hosted: dict[str, tuple[Counters, Publisher]] = {}  # service -> its counters, its stats
+        self._services: dict[str, tuple[Counters, Publisher]] = {}  # this service and those it hosts -> counters, stats
 
     def __enter__(self) -> Node:
         self._session = open_client_session(self.config, wait_s=self.config.connect_wait_s)
@@ -165,7 +165,7 @@ class Node:
         liveliness token, and ``stats/<service>`` from counters of its own (returned), so
         tools see each hosted service as they would see it in a process of its own."""
         service = check_name("service", service)
-        if service in self._hosted:
+        if service in self._services:
             raise ValueError(f"service {service!r} is already on this node")
         counters = Counters()
         self._announce(service, counters)
@@ -177,7 +177,7 @@ class Node:
             self.session.declare_publisher(self.key(ServiceStats, service)), None
         )
         self._publishers.append(stats)
-        self._hosted[service] = (counters, stats)
+        self._services[service] = (counters, stats)
 
     def __exit__(self, *exc_info: object) -> None:
         self.close()
@@ -197,7 +197,7 @@ class Node:
         counted in its counters and named in the trace rows it adds."""
         service = self.service if service is None else service
         publisher = Publisher(
-            self.session.declare_publisher(self.key(message_type, suffix)), self._hosted[service][0], service
+            self.session.declare_publisher(self.key(message_type, suffix)), self._services[service][0], service
         )
         self._publishers.append(publisher)
         return publisher
@@ -311,7 +311,7 @@ class Node:
     def _publish_stats(self) -> None:
         while not self.stop.wait(self.config.stats_period_s):
             try:
-                for service, (counters, stats) in list(self._hosted.items()):
+                for service, (counters, stats) in list(self._services.items()):
                     stats.put(ServiceStats(service=service, counters=counters.snapshot()))
             except zenoh.ZError:
                 return
@@ -330,6 +330,6 @@ class Node:
             publisher.undeclare()
         self._declared.clear()
         self._publishers.clear()
-        self._hosted.clear()
+        self._services.clear()
         self._session.close()
         self._session = None
