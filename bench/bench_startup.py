@@ -98,7 +98,7 @@ def import_seconds(importtime_log: str) -> tuple[float, list[tuple[str, float]]]
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--repeat", type=int, default=5)
-    parser.add_argument("--services", nargs="+", default=["grip", "ik", "hsmm", "mocap", "sim", "baseline"])
+    parser.add_argument("--services", nargs="+", default=["grip", "ik", "hsmm", "mocap", "sim", "baseline", "chain"])
     args = parser.parse_args()
     rows: dict[str, dict[str, object]] = {}
     load_before = load_average()
