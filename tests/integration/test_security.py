@@ -190,3 +190,26 @@ def _marked(data: bytes) -> bool:
     except Exception:
         return False
     return isinstance(message, dict) and message.get("seq") == MARK
+
+
+def test_the_chain_identity_runs_the_planner_grip_and_ik_on_a_secured_bus(tmp_path):
+    secrets = tmp_path / "secrets"
+    assert run_cli("secrets", "--out", str(secrets)).returncode == 0
+    cell = LocalCell(log_dir=tmp_path / "logs", secrets_dir=secrets)
+    cell.start_router()
+    observer = open_client_session(BusConfig(cell=cell.cell, connect=(cell.endpoint,),
+                                             credentials=str(secrets / "observer.cred")))
+    monitor = CellMonitor(observer, cell.cell)
+    try:
+        cell.start("mocap")
+        cell.start("chain")  # as the chain identity, with what the planner, grip and ik may publish
+        cell.wait_until_alive(observer, ["mocap", "chain", "hsmm", "grip", "ik"])
+        cell.start("sim", "--objects", "book")
+        wait_for(lambda: len(monitor.trace.of(RobotCommand)) > 30, 90, "commands from the chain's ik")
+        wait_for(lambda: {"chain", "hsmm", "grip", "ik"} <= set(monitor.trace.stats), 30, "each stage's stats")
+    finally:
+        monitor.close()
+        observer.close()
+        codes = cell.stop()
+    assert len(monitor.trace.of(HandsPlan)) > 30 and len(monitor.trace.of(GripPlan)) > 30
+    assert all(code == 0 for code in codes.values()), codes
