@@ -138,7 +138,7 @@ def cells() -> str:
             continue
         lost = row["frames_without_command"] + sum(row["drops_total"].values())
         cpu = sum(row["cpu_percent_by_kind"].values())
-        parts.append(f"{row['cells']}: {_ms(row['end_to_end_ms'])}, {_sent(row)}, {lost} lost/dropped, CPU {cpu:.0f}%")
+        parts.append(f"{row['cells']}: {_ms(row['end_to_end_ms'])}, {_sent(row)}, {lost} lost/dropped, all processes {cpu:.0f}% of one core")
     load = _loads(*(row.get("load_average_during", []) for row in data["rows"]))
     measured = "; ".join(f"{layout.replace('-', ' ')}: {', '.join(parts)}" for layout, parts in layouts.items())
     return (f"| N full cells on one router, {data['rate_hz']:g} Hz, {data['mode']} (p50 / p99 end to end; hsmm, grip "
