@@ -279,12 +279,10 @@ def run(*, cells: int, rate_hz: float, duration_s: float, mode: str, startup_s: 
             observer = Observer(first.endpoint, "bench/floor/4")
             for cell in pipelines:
                 for name in SERVICES:
-                    if not chain:
+                    if not (chain and name in CHAINED):
                         host_of(cell, name).start(name)
-                    elif name not in CHAINED:
-                        cell.start(name)
-                    elif name == CHAINED[0]:
-                        cell.start("chain", "--stages", ",".join(CHAINED))
+                if chain:
+                    cell.start("chain", "--stages", ",".join(CHAINED))
             for cell in pipelines:
                 cell.wait_until_alive(observer.session, list(SERVICES), timeout_s=startup_s)
             for cell in pipelines:
@@ -305,7 +303,7 @@ def run(*, cells: int, rate_hz: float, duration_s: float, mode: str, startup_s: 
             ticks_before = machine_ticks()
             stats_before = observer.stats_snapshot()
             if chain and profile in CHAINED:
-                profile = "chain"  # the process that runs it
+                profile = "chain"  # the process that runs that stage
             if profile is not None and PY_SPY.exists():
                 profiler = _profile(processes[f"cell0/{profile}"].pid, duration_s, Path(tmp) / "profile.txt")
             observer.recording = True

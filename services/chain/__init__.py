@@ -36,7 +36,7 @@ def stage_names(text: str) -> list[str]:
 
     names = [name.strip() for name in text.split(",") if name.strip()]
     if not names:
-        raise ConfigError("--stages names no stage; stage services: hsmm, baseline, grip, ik")
+        raise ConfigError(f"--stages names no stage; e.g. --stages {','.join(DEFAULT_STAGES)}")
     return names
 
 
