@@ -19,14 +19,15 @@ pytestmark = pytest.mark.integration
 
 
 @pytest.mark.slow
-def test_a_chained_cell_hands_over_and_its_recording_checks_stage_by_stage(tmp_path):
+@pytest.mark.parametrize("controller", ["hsmm", "baseline"])
+def test_a_chained_cell_hands_over_and_its_recording_checks_stage_by_stage(tmp_path, controller):
     recording = tmp_path / "chain.mcap"
-    result = run_cli("demo", "--chain", "--handovers", "2", "--objects", "clothes,book", "--record", str(recording),
-                     "--out", str(tmp_path), "--json", timeout_s=400)
+    result = run_cli("demo", "--chain", "--controller", controller, "--handovers", "2", "--objects", "clothes,book",
+                     "--record", str(recording), "--out", str(tmp_path), "--json", timeout_s=400)
     assert result.returncode == 0, result.stderr[-3000:]
     summary = json.loads(result.stdout)
     assert summary["succeeded"] == 2 and summary["dropped"] == 0, summary["per_handover"]
-    assert list(summary["latency_per_stage"]) == ["hsmm", "grip", "ik"]
+    assert list(summary["latency_per_stage"]) == [controller, "grip", "ik"]
     for stage in summary["latency_per_stage"].values():  # each stage's row spans its own step
         assert stage["count"] > 100 and 0.0 <= stage["stage_ms"]["p50"] < stage["since_origin_ms"]["p50"]
     assert summary["exit_codes"].get("chain") == 0 and "grip" not in summary["exit_codes"], summary["exit_codes"]
@@ -35,7 +36,7 @@ def test_a_chained_cell_hands_over_and_its_recording_checks_stage_by_stage(tmp_p
     check = run_cli("check", str(recording), "--json", timeout_s=300)
     assert check.returncode == 0, check.stdout[-2000:] + check.stderr[-2000:]
     report = json.loads(check.stdout)
-    assert report["ok"] and {stage["service"] for stage in report["stages"]} == {"hsmm", "grip", "ik"}
+    assert report["ok"] and {stage["service"] for stage in report["stages"]} == {controller, "grip", "ik"}
     assert all(stage["checked"] > 100 for stage in report["stages"]), report["stages"]
 
 
