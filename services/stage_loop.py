@@ -93,6 +93,9 @@ def run_stages(process: str, stages: Sequence[tuple[str, Stage]], tree: dict[str
                     if stage.counters is not node.counters:
                         stage.counters.add("received")
                     output = stage.stage.on(taken)
-                    if output is not None:  # the input it was computed from carries origin and trace on
-                        arrived.append(handed_over(stage.publish.put(output, cause=taken)))
+                    if output is None:
+                        continue
+                    published = stage.publish.put(output, cause=taken)  # origin and trace carried on
+                    if stage is not hosted[-1]:  # a later stage in this process may take it
+                        arrived.append(handed_over(published))
     return 0
