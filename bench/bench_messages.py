@@ -1,7 +1,12 @@
-"""Decoding cost of the contract (p50, p99 per message): ``decode`` (the typed msgspec path
-generated from the field specs: finiteness, lengths and bounds checked), the field-by-field
-reference path it falls back to, and a hand-written msgspec struct that checks types only
-(no finiteness, no fixed lengths), all on the same RobotState bytes.
+"""Decoding and construction cost of the contract (p50, p99 per message).
+
+Decoding: ``decode`` (the typed msgspec path generated from the field specs: finiteness,
+lengths and bounds checked), the field-by-field reference path it falls back to, and a
+hand-written msgspec struct that checks types only (no finiteness, no fixed lengths), all
+on the same RobotState bytes. Construction (what every publisher pays per message, the
+simulator at the control rate): a ``RobotState`` from lists of floats and its two nested
+records, checked in C (``shared.contract.record.construction_check``) and by the field-by-field
+checks it falls back to, the same values both ways.
 Writes bench/results/messages.json.
 """
 
@@ -46,11 +51,11 @@ class RobotStateStruct(msgspec.Struct):
     dropped: bool | None = None
 
 
-def _time_per_call_us(function, data: bytes) -> dict[str, float]:
+def _time_per_call_us(function, argument: object) -> dict[str, float]:
     samples = []
     for _ in range(REPEATS):
         started = time.perf_counter_ns()
-        function(data)
+        function(argument)
         samples.append(time.perf_counter_ns() - started)
     us = np.array(samples) / 1e3
     return {"p50": round(float(np.percentile(us, 50)), 2), "p99": round(float(np.percentile(us, 99)), 2)}
@@ -58,6 +63,18 @@ def _time_per_call_us(function, data: bytes) -> dict[str, float]:
 
 def _reference_decode(data: bytes) -> RobotState:
     return RobotState.from_wire(unpack_map(data))
+
+
+def _construct(values: dict[str, object]) -> RobotState:
+    return RobotState(**values)
+
+
+def _construct_field_by_field(values: dict[str, object]) -> RobotState:
+    """The same record checked only by the reference path (what construction ran before)."""
+    state = object.__new__(RobotState)
+    vars(state).update(values)
+    state.check_each_field()
+    return state
 
 
 def main() -> None:
@@ -73,11 +90,17 @@ def main() -> None:
     ours_us = _time_per_call_us(lambda d: decode(RobotState, d), data)
     reference_us = _time_per_call_us(_reference_decode, data)
     msgspec_us = _time_per_call_us(msgspec_decoder.decode, data)
+    values = {name: (list(value) if isinstance(value, tuple) else value) for name, value in vars(message).items()}
+    values["v"] = message.v
+    assert _construct(values) == _construct_field_by_field(values) == message
+    construct_us = _time_per_call_us(_construct, values)
+    construct_reference_us = _time_per_call_us(_construct_field_by_field, values)
     results = {
         "message": "RobotState", "bytes": len(data), "repeats": REPEATS,
         "decode_us": {"contract_typed_validated": ours_us, "contract_field_by_field": reference_us,
                       "msgspec_struct_types_only": msgspec_us},
         "ratio_contract_over_msgspec_p50": round(ours_us["p50"] / msgspec_us["p50"], 1),
+        "construct_us": {"checked_in_c": construct_us, "field_by_field": construct_reference_us},
     }
     write_results("messages", results)
     print(json.dumps(results, indent=2))

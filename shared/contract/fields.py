@@ -10,9 +10,12 @@ and the README's key table.
 from __future__ import annotations
 
 import math
+import sys
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import Any
+from typing import Annotated, Any
+
+import msgspec
 
 from shared.errors import ContractError
 
@@ -20,6 +23,9 @@ MAX_TEXT_CHARS = 256
 MAX_MAP_ENTRIES = 64
 MAX_TRACE_STAGES = 16
 STAGE_NAME_CHARS = 32
+
+
+_FLOAT_MAX = sys.float_info.max  # bounds that also refuse inf and NaN
 
 
 def _norm(values: tuple[float, ...]) -> float:
@@ -40,6 +46,12 @@ class FieldSpec(ABC):
     @abstractmethod
     def describe(self) -> str:
         """A short human description, used in error messages and docs."""
+
+    @abstractmethod
+    def msgspec_type(self) -> Any:
+        """The msgspec type that accepts exactly what ``check`` accepts, as the same canonical
+        values (the rules it cannot express aside: ``Probabilities``, ``UnitQuaternion``).
+        It lets msgspec run the checks in C (``shared.contract.record.struct_for``)."""
 
 
 @dataclass(frozen=True)
@@ -64,6 +76,9 @@ class Real(FieldSpec):
     def describe(self) -> str:
         return "float"
 
+    def msgspec_type(self) -> Any:
+        return Annotated[float, msgspec.Meta(ge=max(self.minimum, -_FLOAT_MAX), le=min(self.maximum, _FLOAT_MAX))]
+
 
 @dataclass(frozen=True)
 class Count(FieldSpec):
@@ -79,6 +94,9 @@ class Count(FieldSpec):
     def describe(self) -> str:
         return "int >= 0"
 
+    def msgspec_type(self) -> Any:
+        return Annotated[int, msgspec.Meta(ge=0)]
+
 
 @dataclass(frozen=True)
 class Flag(FieldSpec):
@@ -91,6 +109,9 @@ class Flag(FieldSpec):
 
     def describe(self) -> str:
         return "bool"
+
+    def msgspec_type(self) -> Any:
+        return bool
 
 
 @dataclass(frozen=True)
@@ -108,6 +129,9 @@ class Text(FieldSpec):
 
     def describe(self) -> str:
         return "str"
+
+    def msgspec_type(self) -> Any:
+        return Annotated[str, msgspec.Meta(max_length=self.max_chars)]
 
 
 @dataclass(frozen=True)
@@ -131,6 +155,9 @@ class Vector(FieldSpec):
 
     def describe(self) -> str:
         return f"[{self.length}] float"
+
+    def msgspec_type(self) -> Any:  # Probabilities and UnitQuaternion too: their own rule is a post-check
+        return tuple[(self.element.msgspec_type(),) * self.length]  # type: ignore[misc]
 
 
 @dataclass(frozen=True)
@@ -189,6 +216,9 @@ class Flags(FieldSpec):
     def describe(self) -> str:
         return f"[{self.length}] bool"
 
+    def msgspec_type(self) -> Any:
+        return tuple[(bool,) * self.length]  # type: ignore[misc]
+
 
 @dataclass(frozen=True)
 class Mapping(FieldSpec):
@@ -210,6 +240,9 @@ class Mapping(FieldSpec):
     def describe(self) -> str:
         return f"map str -> {self.value.describe()}"
 
+    def msgspec_type(self) -> Any:
+        return Annotated[dict[Text().msgspec_type(), self.value.msgspec_type()], msgspec.Meta(max_length=MAX_MAP_ENTRIES)]
+
 
 @dataclass(frozen=True)
 class Scalar(FieldSpec):
@@ -226,6 +259,9 @@ class Scalar(FieldSpec):
 
     def describe(self) -> str:
         return "number, bool or str"
+
+    def msgspec_type(self) -> Any:
+        return bool | int | Real().msgspec_type() | Text().msgspec_type()
 
 
 @dataclass(frozen=True)
@@ -248,3 +284,7 @@ class StageTimes(FieldSpec):
 
     def describe(self) -> str:
         return f"[<= {MAX_TRACE_STAGES}] [stage, received_s, published_s]"
+
+    def msgspec_type(self) -> Any:
+        row = tuple[Text(STAGE_NAME_CHARS).msgspec_type(), self.stamp.msgspec_type(), self.stamp.msgspec_type()]
+        return Annotated[tuple[row, ...], msgspec.Meta(max_length=MAX_TRACE_STAGES)]

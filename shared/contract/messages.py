@@ -9,6 +9,7 @@ the two arm bases); joint angles are radians; gripper openings are metres.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -69,6 +70,11 @@ class Message(Record):
     def __post_init__(self) -> None:
         check_version(self.v)
         super().__post_init__()
+
+    @classmethod
+    def required_on_wire(cls, field: dataclasses.Field) -> bool:
+        """The version too: the constructor defaults ``v``, but bytes without one are refused."""
+        return field.name == "v" or super().required_on_wire(field)
 
 
 def check_version(version: object) -> None:
