@@ -29,6 +29,8 @@ the robot PC, so both chains cross between the routers twice.
 
 from __future__ import annotations
 
+import contextlib
+import gc
 import os
 import re
 import subprocess
@@ -37,6 +39,7 @@ import tempfile
 import threading
 import time
 from collections import Counter
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -72,6 +75,23 @@ BOUNDARY_COUNTERS = ("waiting_for_state", "from_previous_handover")
 CLOCK_TICKS = os.sysconf("SC_CLK_TCK")
 PY_SPY = Path(sys.executable).parent / "py-spy"  # optional: not a project dependency
 _FRAME = re.compile(r"^(.*) \((.*?)(?::\d+)?\)$")  # py-spy: "function (path/file.py:line)"
+
+
+@contextlib.contextmanager
+def collector_paused() -> Iterator[None]:
+    """No cycle collection in this process while it times arrivals. Why: a full collection
+    of what the observer holds took up to 68 ms at 1 kHz (measured with ``gc.callbacks``),
+    holding the GIL, so the commands that arrived meanwhile were timed late: the observer's
+    pause counted as the pipeline's latency (it was that run's maximum). Its setup is
+    frozen, not scanned again; what the window allocates is collected after it."""
+    gc.collect()
+    gc.freeze()
+    gc.disable()
+    try:
+        yield
+    finally:
+        gc.enable()
+        gc.unfreeze()
 
 
 def percentiles_ms(samples_s: list[float]) -> dict[str, float | None]:
@@ -306,21 +326,22 @@ def run(*, cells: int, rate_hz: float, duration_s: float, mode: str, startup_s: 
                 profile = "chain"  # the process that runs that stage
             if profile is not None and PY_SPY.exists():
                 profiler = _profile(processes[f"cell0/{profile}"].pid, duration_s, Path(tmp) / "profile.txt")
-            observer.recording = True
-            window_start_s, started = time.time(), time.monotonic()
-            load_during = []
-            while time.monotonic() - started < duration_s:
-                for cell in running:
-                    cell.check_alive()
-                time.sleep(0.25)
-                if len(load_during) < (time.monotonic() - started) // 5:
-                    load_during.append(round(os.getloadavg()[0], 2))
-            window_end_s, elapsed_s = time.time(), time.monotonic() - started
-            cpu = {name: cpu_seconds(p.pid) - cpu_before[name] for name, p in processes.items()}
-            cpu["observer"] = time.process_time() - cpu_before["observer"]
-            steal = steal_percent(ticks_before, machine_ticks())
-            time.sleep(SETTLE_S)
-            observer.recording = False
+            with collector_paused():
+                observer.recording = True
+                window_start_s, started = time.time(), time.monotonic()
+                load_during = []
+                while time.monotonic() - started < duration_s:
+                    for cell in running:
+                        cell.check_alive()
+                    time.sleep(0.25)
+                    if len(load_during) < (time.monotonic() - started) // 5:
+                        load_during.append(round(os.getloadavg()[0], 2))
+                window_end_s, elapsed_s = time.time(), time.monotonic() - started
+                cpu = {name: cpu_seconds(p.pid) - cpu_before[name] for name, p in processes.items()}
+                cpu["observer"] = time.process_time() - cpu_before["observer"]
+                steal = steal_percent(ticks_before, machine_ticks())
+                time.sleep(SETTLE_S)
+                observer.recording = False
             time.sleep(1.2)  # the last stats
             stats_after = observer.stats_snapshot()
             if profiler is not None:
