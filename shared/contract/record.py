@@ -177,7 +177,10 @@ def finisher(record: type[Record]) -> Callable[[dict[str, Any], dict[str, Any] |
                 values[name] = build_nested(values[name])
                 if values[name] is None:
                     return False
-        return all(values[name] is None or holds(values[name]) for name, holds in post_checks)
+        for name, holds in post_checks:  # a loop, not all(): most records have none, and this runs per message
+            if values[name] is not None and not holds(values[name]):
+                return False
+        return True
 
     return finish
 
