@@ -251,6 +251,21 @@ def ik_step() -> str:
             f"| `bench/bench_ik.py` |")
 
 
+def messages() -> str:
+    data = _load("messages")
+    decode, construct = data["decode_us"], data["construct_us"]
+
+    def us(pair: dict) -> str:
+        return f"{pair['p50']:.1f} / {pair['p99']:.1f} µs"
+
+    return (f"| decoding a `robot/state` (p50 / p99) | {us(decode['contract_typed_validated'])} validated (typed "
+            f"msgspec path, its decoder built once per type), {us(decode['contract_field_by_field'])} field by field, "
+            f"{us(decode['msgspec_struct_types_only'])} as an unvalidated msgspec struct; target 5 µs. Building one "
+            f"(what every publisher pays per message): {us(construct['checked_in_c'])} checked in C (the same "
+            f"struct), {us(construct['field_by_field'])} field by field; load average {_load_at_write(data)} "
+            f"| `bench/bench_messages.py` |")
+
+
 def bus() -> str:
     data = _load("bus")
 
@@ -275,7 +290,7 @@ def bus() -> str:
             f"{_loads(data['load_average']['before'][:1], data['load_average']['after'][:1])} | `bench/bench_bus.py` |")
 
 
-ROWS: list[Callable[[], str]] = [bus, hsmm_step, grip_step, ik_step, demo_hsmm, demo_baseline, demo_replay, pipeline, pipeline_mesh, pipeline_fast, pipeline_chain, cells,
+ROWS: list[Callable[[], str]] = [bus, messages, hsmm_step, grip_step, ik_step, demo_hsmm, demo_baseline, demo_replay, pipeline, pipeline_mesh, pipeline_fast, pipeline_chain, cells,
                                  startup]
 
 
