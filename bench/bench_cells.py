@@ -1,10 +1,11 @@
 """Scale on one machine: N full cells (each mocap, hsmm, grip, ik and its own sim) on one
 router at 120 Hz; p99 mocap -> robot/command and every loss for N = 1, 2, 4, 8, the
-transport floor beside them, the CPU each kind of process took, and a py-spy profile of
-one stage of cell0 (``--profile``, ik by default). Each N runs twice, one after the other:
+transport floor beside them, the CPU each kind of process took, and py-spy CPU profiles of
+some of cell0's services (``--profile``: by default its simulator, each cell's largest
+consumer, and its ik, or the chain that runs it). Each N runs twice, one after the other:
 hsmm, grip and ik as three processes per cell, and in one (``services.chain``).
 Writes bench/results/cells.json.
-Usage: python bench/bench_cells.py [--duration 10] [--cells 1 2 4 8] [--mode peer] [--profile ik]
+Usage: python bench/bench_cells.py [--duration 10] [--cells 1 2 4 8] [--mode peer] [--profile sim ik]
        [--stage-processes one-per-stage chain]
 """
 
@@ -37,7 +38,7 @@ def main() -> None:
     parser.add_argument("--cells", type=int, nargs="+", default=[1, 2, 4, 8])
     parser.add_argument("--rate", type=float, default=120.0)
     parser.add_argument("--mode", default="peer", choices=["client", "peer"])
-    parser.add_argument("--profile", default="ik", help="cell0's service to sample with py-spy")
+    parser.add_argument("--profile", nargs="*", default=["sim", "ik"], help="cell0's services to sample with py-spy")
     parser.add_argument("--stage-processes", nargs="+", default=list(LAYOUTS), choices=list(LAYOUTS),
                         help="hsmm, grip and ik as a process each, in one (services.chain), or both in turn")
     args = parser.parse_args()
@@ -62,7 +63,7 @@ def main() -> None:
             "boundary_total": {k: sum(c["boundary"][k] for c in cells) for k in next(iter(cells))["boundary"]},
             "cpu_percent_by_kind": cpu_by_kind(case["cpu_percent_of_one_core"]),
             "per_stage_cell0": case["per_cell"].get("cell0", {}).get("per_stage"),
-            "profile": case.get("profile"),
+            "profiles": case.get("profiles"),
         })
         print(json.dumps({k: rows[-1][k] for k in ("cells", "stage_processes", "end_to_end_ms", "floor_ms",
                                                     "frames_without_command",

@@ -12,7 +12,7 @@ skipped anything (cellrun.DROP_COUNTERS, summed over every service's stats), eve
 became a command but those a handover start made moot by design (cellrun.BOUNDARY_COUNTERS)
 and p99 <= one frame period. Writes bench/results/pipeline.json.
 Usage: python bench/bench_pipeline.py [--duration 10] [--fast-duration 60] [--rates 120 1000]
-       [--modes peer client] [--profile ik] [--no-mesh] [--no-chain]
+       [--modes peer client] [--profile ik ...] [--no-mesh] [--no-chain]
 """
 
 from __future__ import annotations
@@ -53,7 +53,7 @@ def main() -> None:
     parser.add_argument("--rates", type=float, nargs="+", default=[120.0, 1000.0])
     parser.add_argument("--modes", nargs="+", default=["peer", "client"], choices=["client", "peer"])
     parser.add_argument("--no-floor", action="store_true", help="the pipeline alone (no relay chain beside it)")
-    parser.add_argument("--profile", default=None, help="py-spy one cell0 service over the fast cases")
+    parser.add_argument("--profile", nargs="*", default=[], help="cell0's services to sample with py-spy over the fast cases")
     parser.add_argument("--no-mesh", action="store_true",
                         help="leave out the lab topology (two linked routers, the cell split over them; 120 Hz only)")
     parser.add_argument("--no-chain", action="store_true",
@@ -67,7 +67,7 @@ def main() -> None:
     for rate, mode, mesh, chain in plan:
         fast = rate > 120
         case = run(cells=1, rate_hz=rate, duration_s=args.fast_duration if fast else args.duration, mode=mode,
-                   floor=not args.no_floor, profile=args.profile if fast else None, mesh=mesh, chain=chain)
+                   floor=not args.no_floor, profile=args.profile if fast else (), mesh=mesh, chain=chain)
         case["verdict"] = verdict(case)
         print(json.dumps({k: case[k] for k in ("rate_hz", "mode", "topology", "stage_processes", "end_to_end_ms",
                                                "floor_ms", "verdict")}), flush=True)

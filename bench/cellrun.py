@@ -14,7 +14,8 @@ are differenced between the window's start and end, and every counter that means
 input was lost or a tick ran late is summed (``DROP_COUNTERS``); the counters that mean
 "nothing to do by design at a handover boundary" are reported apart (``BOUNDARY_COUNTERS``).
 Each process's CPU time over the window says where the cores went; ``profile`` samples
-one of cell0's services with py-spy for the whole window.
+some of cell0's services with py-spy for the whole window, while they hold the GIL (where
+their CPU goes, not their waiting).
 
 ``chain`` runs hsmm, grip and ik in one process (``services.chain``) instead of three; the
 rest, the floor and the accounting stay as they are (each hosted stage still publishes its
@@ -39,7 +40,7 @@ import tempfile
 import threading
 import time
 from collections import Counter
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -245,9 +246,11 @@ def _accounting(seen: _CellSeen, window: tuple[float, float], rate_hz: float, du
 
 
 def _profile(pid: int, duration_s: float, out: Path) -> subprocess.Popen:
-    """py-spy sampling ``pid`` without pausing it, raw collapsed stacks into ``out``."""
+    """py-spy sampling ``pid`` without pausing it, only while one of its threads holds the
+    GIL (``--gil``: its Python CPU; without it, most samples are a stage waiting for input),
+    raw collapsed stacks into ``out``."""
     return subprocess.Popen([str(PY_SPY), "record", "--pid", str(pid), "--duration", str(int(duration_s)),
-                             "--rate", "250", "--nonblocking", "--format", "raw", "--output", str(out)],
+                             "--rate", "250", "--nonblocking", "--gil", "--format", "raw", "--output", str(out)],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 
@@ -270,7 +273,7 @@ def summarise_profile(collapsed: str, top: int = 12) -> dict[str, object]:
 
 
 def run(*, cells: int, rate_hz: float, duration_s: float, mode: str, startup_s: float = 90.0,
-        floor: bool = True, profile: str | None = None, mesh: bool = False, chain: bool = False) -> dict[str, object]:
+        floor: bool = True, profile: Sequence[str] = (), mesh: bool = False, chain: bool = False) -> dict[str, object]:
     """Start ``cells`` full pipelines on one router (``mesh``: one cell split over two linked
     routers; ``chain``: each cell's stages in one process), measure for ``duration_s`` after
     warm-up. Raises ``CellError`` when a service does not come up within ``startup_s``."""
@@ -287,7 +290,7 @@ def run(*, cells: int, rate_hz: float, duration_s: float, mode: str, startup_s: 
         host_of = lambda cell, name: robot_host if robot_host is not None and name in ROBOT_HOST else cell  # noqa: E731
         relays: list[subprocess.Popen] = []
         observer = None
-        profiler = None
+        profilers: dict[str, subprocess.Popen] = {}
         try:
             first.start_router()
             if robot_host is not None:
@@ -322,10 +325,11 @@ def run(*, cells: int, rate_hz: float, duration_s: float, mode: str, startup_s: 
             cpu_before["observer"] = time.process_time()
             ticks_before = machine_ticks()
             stats_before = observer.stats_snapshot()
-            if chain and profile in CHAINED:
-                profile = "chain"  # the process that runs that stage
-            if profile is not None and PY_SPY.exists():
-                profiler = _profile(processes[f"cell0/{profile}"].pid, duration_s, Path(tmp) / "profile.txt")
+            sampled = list(dict.fromkeys("chain" if chain and name in CHAINED else name  # the process running it
+                                         for name in profile))
+            if PY_SPY.exists():
+                profilers = {name: _profile(processes[f"cell0/{name}"].pid, duration_s, Path(tmp) / f"{name}.profile")
+                             for name in sampled}
             with collector_paused():
                 observer.recording = True
                 window_start_s, started = time.time(), time.monotonic()
@@ -344,9 +348,10 @@ def run(*, cells: int, rate_hz: float, duration_s: float, mode: str, startup_s: 
                 observer.recording = False
             time.sleep(1.2)  # the last stats
             stats_after = observer.stats_snapshot()
-            if profiler is not None:
+            profiled = {}
+            for name, profiler in profilers.items():
                 profiler.wait(timeout=60)
-                profiled = summarise_profile((Path(tmp) / "profile.txt").read_text(errors="replace"))
+                profiled[name] = summarise_profile((Path(tmp) / f"{name}.profile").read_text(errors="replace"))
         finally:
             for process in relays:
                 process.terminate()
@@ -356,8 +361,9 @@ def run(*, cells: int, rate_hz: float, duration_s: float, mode: str, startup_s: 
                 except subprocess.TimeoutExpired:  # a relay starved by a saturated machine: it must not outlive the run
                     process.kill()
                     process.wait()
-            if profiler is not None and profiler.poll() is None:
-                profiler.kill()
+            for profiler in profilers.values():
+                if profiler.poll() is None:
+                    profiler.kill()
             for cell in reversed(running):
                 cell.stop(timeout_s=20.0)
             if observer is not None:
@@ -381,8 +387,7 @@ def run(*, cells: int, rate_hz: float, duration_s: float, mode: str, startup_s: 
         "cpu_percent_of_one_core": {name: round(100 * s / elapsed_s, 1) for name, s in sorted(cpu.items())},
         "per_cell": per_cell,
     }
-    if profiler is not None:
-        result["profile"] = {"service": f"cell0/{profile}", "py_spy_rate_hz": 250, **profiled}
-    elif profile is not None:
-        result["profile"] = {"service": f"cell0/{profile}", "missing": f"{PY_SPY} (pip install py-spy)"}
+    if profile:
+        result["profiles"] = {f"cell0/{name}": {"py_spy_rate_hz": 250, "gil_only": True, **profiled[name]}
+                              if profilers else {"missing": f"{PY_SPY} (pip install py-spy)"} for name in sampled}
     return result

@@ -130,21 +130,27 @@ def pipeline_chain() -> str:
 
 def cells() -> str:
     data = _load("cells")
+    cores = data["machine"]["cpu_count"]
     layouts: dict[str, list[str]] = {}
+    bound_from: dict[str, int] = {}  # per layout, the fewest cells that use 90 % of the machine
     for row in data["rows"]:
-        parts = layouts.setdefault(row.get("stage_processes", "one-per-stage"), [])
+        layout = row.get("stage_processes", "one-per-stage")
+        parts = layouts.setdefault(layout, [])
         if "failed" in row:
             parts.append(f"{row['cells']}: did not start ({row['failed']})")
             continue
         lost = row["frames_without_command"] + sum(row["drops_total"].values())
         cpu = sum(row["cpu_percent_by_kind"].values())
+        if cpu >= 90 * cores and layout not in bound_from:
+            bound_from[layout] = row["cells"]
         parts.append(f"{row['cells']}: {_ms(row['end_to_end_ms'])}, {_sent(row)}, {lost} lost/dropped, all processes {cpu:.0f}% of one core")
     load = _loads(*(row.get("load_average_during", []) for row in data["rows"]))
     measured = "; ".join(f"{layout.replace('-', ' ')}: {', '.join(parts)}" for layout, parts in layouts.items())
+    bound = ", ".join(f"{layout.replace('-', ' ')} from {n} cells" for layout, n in bound_from.items()) or "at no N"
     return (f"| N full cells on one router, {data['rate_hz']:g} Hz, {data['mode']} (p50 / p99 end to end; hsmm, grip "
             f"and ik one process per stage, or per cell) | "
-            f"{measured}; load average {load}{_steal(data['rows'])}; CPU-bound from 2 cells on, see docs/latency.md | "
-            f"`bench/bench_cells.py` |")
+            f"{measured}; load average {load}{_steal(data['rows'])}; CPU-bound (90% of the {cores} cores) {bound}, "
+            f"see docs/latency.md | `bench/bench_cells.py` |")
 
 
 def _likeness(row: dict) -> str:
