@@ -2,9 +2,10 @@
 
 Each spec turns a decoded msgpack value into the canonical Python value
 (tuples of floats, bools, str) or raises :class:`ContractError` naming the
-field and what was expected. Specs are attached to dataclass fields through
-``metadata={"spec": ...}`` so one declaration drives construction, decoding
-and the README's key table.
+field and what was expected; it also names the msgspec type that runs the
+same checks in C (``msgspec_type``), the path construction and decoding take
+first. Specs are attached to dataclass fields through ``metadata={"spec": ...}``
+so one declaration drives construction, decoding and the README's key table.
 """
 
 from __future__ import annotations

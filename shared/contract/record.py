@@ -149,7 +149,7 @@ def struct_for(record: type[Record]) -> type[msgspec.Struct]:
 
 
 @cache
-def finisher(record: type[Record]) -> Callable[[dict[str, Any], dict[str, Any] | None], bool]:
+def _finisher(record: type[Record]) -> Callable[[dict[str, Any], dict[str, Any] | None], bool]:
     """What is left once msgspec has checked a record's values, found once per record type:
     nested records built (or, on construction, the already checked record kept), and the
     rules msgspec cannot express. ``finish(values, given)`` does it in place on ``values``
@@ -191,7 +191,7 @@ def struct_builder(record: type[R]) -> Callable[[msgspec.Struct], R | None]:
     check; None when a rule msgspec cannot express fails. ``__post_init__`` is skipped:
     what it adds to the field checks (a message's version, a typed event's kind) is the
     caller's to check on the struct."""
-    finish, asdict = finisher(record), msgspec.structs.asdict
+    finish, asdict = _finisher(record), msgspec.structs.asdict
 
     def build(struct: msgspec.Struct) -> R | None:
         values = asdict(struct)
@@ -212,7 +212,7 @@ def construction_check(record: type[R]) -> Callable[[R], bool]:
 
     Why: the field-by-field checks cost 20-40 us for a ``robot/state``, paid by every
     publisher for every message (the simulator at the control rate); this is a few."""
-    struct_type, finish = struct_for(record), finisher(record)
+    struct_type, finish = struct_for(record), _finisher(record)
     convert, asdict = msgspec.convert, msgspec.structs.asdict
 
     def check(instance: R) -> bool:
