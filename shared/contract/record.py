@@ -128,8 +128,8 @@ def _to_wire_value(value: Any) -> Any:
 
 
 def required_fields(record: type[Record]) -> list[str]:
-    """Names of the fields a sender must always include."""
-    return [f.name for f in dataclasses.fields(record) if f.default is dataclasses.MISSING]
+    """Names of the fields a sender must always include (``Record.required_on_wire``)."""
+    return [f.name for f in dataclasses.fields(record) if record.required_on_wire(f)]
 
 
 R = TypeVar("R", bound=Record)
