@@ -91,7 +91,6 @@ def main() -> None:
     reference_us = _time_per_call_us(_reference_decode, data)
     msgspec_us = _time_per_call_us(msgspec_decoder.decode, data)
     values = {name: (list(value) if isinstance(value, tuple) else value) for name, value in vars(message).items()}
-    values["v"] = message.v
     assert _construct(values) == _construct_field_by_field(values) == message
     construct_us = _time_per_call_us(_construct, values)
     construct_reference_us = _time_per_call_us(_construct_field_by_field, values)
