@@ -35,6 +35,7 @@ from shared.mocap.figure import Stance
 from shared.mocap.receiver_body import ReceiverBody
 from shared.mocap.receiver_params import GraspPoints, ReceiverParams
 from shared.mocap.source import MocapFrame, MocapSource, ObjectObservation, Phase
+from shared.vectors import row_lengths
 
 MIN_MOTION_S = 0.4  # shortest reach/retreat; faster looks robotic
 MIN_CONTINUATION_S = 0.25  # shortest finish of a reach taken over under way (a replayed one)
@@ -58,8 +59,7 @@ class ReceiverStatus:
 
 def grasp_points(grasp: GraspPoints, scene: ObjectObservation) -> NDArray[np.float64]:
     """(2, 3) where the (left, right) hands take the object that ``scene`` shows [m]."""
-    offsets = grasp.offsets_m(scene.half_width_m, scene.half_depth_m, rounded=scene.rounded)
-    return np.stack([scene.position + offsets[0], scene.position + offsets[1]])
+    return scene.position + np.array(grasp.offsets_m(scene.half_width_m, scene.half_depth_m, rounded=scene.rounded))
 
 
 class ReactiveReceiver(MocapSource):
@@ -77,12 +77,14 @@ class ReactiveReceiver(MocapSource):
         self._speed_m_s = self.params.approach_speed_m_s
         self._start_s = np.zeros(2)  # per-hand motion start [s]
         self._end_s = np.zeros(2)  # per-hand motion due time [s]
-        self._hold = np.stack([self.body.rest_left, self.body.rest_right])  # goal before a hand starts
+        self._rest = np.array([self.body.rest_left, self.body.rest_right])  # (2, 3), never changed in place
+        self._hold = self._rest  # goal before a hand starts
         self._previous_goal = self._hold.copy()
         self._via_done = self.params.mid_reach_pause_s == 0.0
         self._via_origin = self._hold.copy()  # hand positions when the reach began
         self._carry_offsets = np.zeros((2, 3))
         self._grip_offsets: NDArray[np.float64] | None = None  # hands - object once they hold it
+        self._positions = self._hold.copy()  # (2, 3) where the hands are: set as they move
         self._last_positions = self._hold.copy()  # hands and grasp points at the previous step
         self._last_grasp = self._hold.copy()
         self._handovers = 0
@@ -137,6 +139,7 @@ class ReactiveReceiver(MocapSource):
             target = goal[k] if now_s >= self._start_s[k] else self._hold[k]
             hand.step(target, self._end_s[k] - now_s, dt_s)
         left, right = (hand.position for hand in self._hands)
+        self._positions = np.array([left, right])
         return MocapFrame(time_s=now_s, left=left, right=right, phase=self._phase, height_m=self.params.height_m)
 
     def continue_reach(self, now_s: float, hands: NDArray[np.float64], velocities: NDArray[np.float64],
@@ -146,6 +149,7 @@ class ReactiveReceiver(MocapSource):
         it toward the grasp points on ``scene``'s object without a jump in position or velocity."""
         for hand, position, velocity in zip(self._hands, hands, velocities):
             hand.position, hand.velocity, hand.acceleration = position.astype(float), velocity.astype(float), np.zeros(3)
+        self._positions = np.array([hand.position for hand in self._hands])
         self._last_s = now_s
         self._enter(Phase.REACH, now_s)
         self._via_done = True
@@ -174,24 +178,22 @@ class ReactiveReceiver(MocapSource):
         """``targets`` (2, 3) brought within the arms' reach (leaning if needed); records reachability."""
         solution = self.body.solve(targets[0], targets[1])
         self._reachable, self._lean_rad = solution.reachable, solution.lean_rad
-        return np.stack([solution.left, solution.right])
+        return solution.hands
 
     def _dragging(self, grasp: NDArray[np.float64]) -> bool:
         """True when both hands, near their grasp points, moved toward them since the last
         step but got less than half that much closer: the object moves with the hands, so
         they have hold of it. (A hand that follows a moving object, or drifts with a moving
         via point, does not head for its grasp point while it loses ground.)"""
-        positions = np.stack([hand.position for hand in self._hands])
-        before = self._last_grasp - self._last_positions
-        gaps_before = np.linalg.norm(before, axis=1)
-        heading = np.einsum("ij,ij->i", positions - self._last_positions, before) / np.maximum(gaps_before, 1e-9)
-        progress = gaps_before - np.linalg.norm(grasp - positions, axis=1)
+        positions, last_positions = self._positions, self._last_positions
+        before = self._last_grasp - last_positions
+        gaps_before = row_lengths(before)
         self._last_positions, self._last_grasp = positions, grasp
-        return bool(
-            np.all(gaps_before <= self.params.contact_tolerance_m)
-            and np.all(heading > MIN_DRAG_STEP_M)
-            and np.all(progress < DRAG_PROGRESS_RATIO * heading)
-        )
+        if not (gaps_before <= self.params.contact_tolerance_m).all():
+            return False  # (the usual case: a hand away from its grasp point says nothing)
+        heading = np.einsum("ij,ij->i", positions - last_positions, before) / np.maximum(gaps_before, 1e-9)
+        progress = gaps_before - row_lengths(grasp - positions)
+        return bool((heading > MIN_DRAG_STEP_M).all() and (progress < DRAG_PROGRESS_RATIO * heading).all())
 
     def _transition(
         self, now_s: float, scene: ObjectObservation, grasp: NDArray[np.float64], reach_goal: NDArray[np.float64],
@@ -210,7 +212,7 @@ class ReactiveReceiver(MocapSource):
             elif scene.released or elapsed_s > self.params.reach_timeout_s:
                 self._abandoned += 1
                 self._start_retreat(now_s, scene)
-            elif not self._via_done and now_s >= float(np.max(self._end_s)) + self.params.mid_reach_pause_s:
+            elif not self._via_done and now_s >= float(self._end_s.max()) + self.params.mid_reach_pause_s:
                 self._via_done = True
                 self._plan(now_s, reach_goal, self._reach_duration(reach_goal), lead=True)
         elif self._phase is Phase.TRANSFER:
@@ -218,10 +220,9 @@ class ReactiveReceiver(MocapSource):
                 self._start_retreat(now_s, scene)
             elif gripping and self._grip_offsets is None:
                 self._grip(scene)
-        elif now_s >= float(np.max(self._end_s)) + self.params.carry_hold_s:  # RETREAT done: rest, pause
+        elif now_s >= float(self._end_s.max()) + self.params.carry_hold_s:  # RETREAT done: rest, pause
             self._enter(Phase.IDLE, now_s)
-            rest = np.stack([self.body.rest_left, self.body.rest_right])
-            self._plan(now_s, rest, self._reach_duration(rest))
+            self._plan(now_s, self._rest, self._reach_duration(self._rest))
             self._reach_at_s = None
         held = grasp if self._grip_offsets is None else scene.position + self._grip_offsets
         self._holding = self._phase is Phase.TRANSFER and self._arrived(held)
@@ -229,9 +230,8 @@ class ReactiveReceiver(MocapSource):
     def _grip(self, scene: ObjectObservation) -> None:
         """Keep the hands where they are on the object from now on (the new goal is where
         they are, so it does not count as a goal that moved)."""
-        positions = np.stack([hand.position for hand in self._hands])
-        self._grip_offsets = positions - scene.position
-        self._previous_goal = positions
+        self._grip_offsets = self._positions - scene.position
+        self._previous_goal = self._positions
 
     def _maybe_start_reach(self, now_s: float, scene: ObjectObservation, reach_goal: NDArray[np.float64]) -> None:
         attempts = self._handovers + self._abandoned
@@ -248,14 +248,13 @@ class ReactiveReceiver(MocapSource):
         if now_s >= self._reach_at_s:
             self._enter(Phase.REACH, now_s)
             self._via_done = self.params.mid_reach_pause_s == 0.0
-            self._via_origin = np.stack([hand.position for hand in self._hands])
+            self._via_origin = self._positions
             goal = self._goal(reach_goal)
             self._plan(now_s, goal, self._reach_duration(goal), lead=True)
 
     def _start_retreat(self, now_s: float, scene: ObjectObservation) -> None:
         self._enter(Phase.RETREAT, now_s)
-        positions = np.stack([hand.position for hand in self._hands])
-        self._carry_offsets = positions - scene.position
+        self._carry_offsets = self._positions - scene.position
         goal = self.body.carry_centre + self._carry_offsets
         self._plan(now_s, goal, self._reach_duration(goal))
 
@@ -275,12 +274,11 @@ class ReactiveReceiver(MocapSource):
             return reach_goal
         if self._phase is Phase.RETREAT:
             return self.body.carry_centre + self._carry_offsets
-        return np.stack([self.body.rest_left, self.body.rest_right])
+        return self._rest
 
     def _reach_duration(self, goal: NDArray[np.float64]) -> float:
         """Duration at the approach (mean) speed for the farther hand; peak speed is 1.875x that."""
-        positions = np.stack([hand.position for hand in self._hands])
-        distance_m = float(np.max(np.linalg.norm(goal - positions, axis=1)))
+        distance_m = float(row_lengths(goal - self._positions).max())
         return max(MIN_MOTION_S, distance_m / self._speed_m_s)
 
     def _plan(self, now_s: float, goal: NDArray[np.float64], duration_s: float, *, lead: bool = False) -> None:
@@ -289,7 +287,7 @@ class ReactiveReceiver(MocapSource):
         if lead:
             lag_s = abs(self.params.handedness) * HAND_LEAD_S
             delays[0 if self.params.handedness > 0 else 1] = lag_s  # handedness > 0: left lags
-        self._hold = np.stack([hand.position for hand in self._hands])
+        self._hold = self._positions
         self._start_s = now_s + delays
         self._end_s = self._start_s + duration_s
         self._previous_goal = goal.copy()
@@ -299,11 +297,10 @@ class ReactiveReceiver(MocapSource):
         (less) time, so re-targeting keeps the reach at the person's pace: an object the giver
         brings closer is met sooner, not approached more slowly (which made the loop's
         receivers peak at 0.69 m/s where the data's do at 0.98)."""
-        positions = np.stack([hand.position for hand in self._hands])
-        closer_m = np.linalg.norm(self._previous_goal - positions, axis=1) - np.linalg.norm(goal - positions, axis=1)
+        positions = self._positions
+        closer_m = row_lengths(self._previous_goal - positions) - row_lengths(goal - positions)
         self._end_s = self._end_s - closer_m / self._speed_m_s
         self._previous_goal = goal.copy()
 
     def _arrived(self, grasp: NDArray[np.float64]) -> bool:
-        positions = np.stack([hand.position for hand in self._hands])
-        return bool(np.all(np.linalg.norm(positions - grasp, axis=1) <= self.params.arrival_tolerance_m))
+        return bool((row_lengths(self._positions - grasp) <= self.params.arrival_tolerance_m).all())

@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from shared.mocap.receiver_params import ReceiverParams
+from shared.vectors import row_lengths
 
 SHOULDER_HEIGHT_RATIO = 0.818
 HIP_HEIGHT_RATIO = 0.530
@@ -37,10 +38,18 @@ LEAN_STEPS = 36
 class ReachSolution:
     """Hand targets after the reach limit, the lean used, and whether both were reachable."""
 
-    left: NDArray[np.float64]
-    right: NDArray[np.float64]
+    hands: NDArray[np.float64]
+    """(2, 3): the left hand's target, then the right's [m]."""
     lean_rad: float
     reachable: bool
+
+    @property
+    def left(self) -> NDArray[np.float64]:
+        return self.hands[0]
+
+    @property
+    def right(self) -> NDArray[np.float64]:
+        return self.hands[1]
 
 
 class ReceiverBody:
@@ -61,7 +70,8 @@ class ReceiverBody:
         # Receiver faces -x: its left shoulder is on the -y side.
         self._shoulder_y_m = params.lateral_offset_m + np.array([-separation_m / 2.0, separation_m / 2.0])
         self._leans_rad = np.linspace(0.0, params.max_lean_rad, LEAN_STEPS)
-        self._upright_shoulders = self.shoulders(self._leans_rad[:1])[0]  # (2, 3)
+        self._lean_shoulders = self.shoulders(self._leans_rad)  # (L, 2, 3), searched by ``solve``
+        self._upright_shoulders = self._lean_shoulders[0]  # (2, 3)
         rest_x_m = self._x_m - 0.08
         rest_z_m = REST_HEIGHT_RATIO * height_m
         self.rest_left = np.array([rest_x_m, self._shoulder_y_m[0] - 0.02, rest_z_m])
@@ -84,20 +94,18 @@ class ReceiverBody:
 
         Upright first: most targets are in reach without a lean, and the (L, 2, 3) search
         over every lean costs several times more (it runs once or twice per mocap frame)."""
-        targets = np.stack([left, right])
+        targets = np.array([left, right], dtype=np.float64)
         upright = self._upright_shoulders
         offsets = targets - upright
-        if np.max(np.linalg.norm(offsets, axis=-1)) - self.reach_m <= 0.0:
+        if row_lengths(offsets).max() <= self.reach_m:
             clamped = upright + offsets  # as the search's clamp at scale 1 rounds it, to the bit
-            return ReachSolution(left=clamped[0], right=clamped[1], lean_rad=float(self._leans_rad[0]), reachable=True)
-        shoulders = self.shoulders(self._leans_rad)  # (L, 2, 3)
-        excess_m = np.max(np.linalg.norm(targets[None] - shoulders, axis=-1), axis=-1) - self.reach_m
+            return ReachSolution(hands=clamped, lean_rad=float(self._leans_rad[0]), reachable=True)
+        shoulders = self._lean_shoulders
+        excess_m = row_lengths(targets - shoulders).max(axis=-1) - self.reach_m
         feasible = np.flatnonzero(excess_m <= 0.0)
-        index = int(feasible[0]) if feasible.size else int(np.argmin(excess_m))
+        index = int(feasible[0]) if feasible.size else int(excess_m.argmin())
         offsets = targets - shoulders[index]
-        distances_m = np.linalg.norm(offsets, axis=-1, keepdims=True)
+        distances_m = row_lengths(offsets)[:, None]
         scale = np.minimum(1.0, self.reach_m / np.maximum(distances_m, 1e-9))
         clamped = shoulders[index] + offsets * scale
-        return ReachSolution(
-            left=clamped[0], right=clamped[1], lean_rad=float(self._leans_rad[index]), reachable=bool(feasible.size)
-        )
+        return ReachSolution(hands=clamped, lean_rad=float(self._leans_rad[index]), reachable=bool(feasible.size))

@@ -38,6 +38,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from shared.planning.limits import PlanLimits
+from shared.vectors import vector_norm
 
 
 def _vec3(value: object, name: str, allow_none: bool = False) -> NDArray[np.float64] | None:
@@ -115,12 +116,6 @@ def _finite(v: NDArray[np.float64]) -> bool:
     """Whether every entry of a 3-vector is finite: ``np.isfinite(v).all()`` costs six times
     more per call, and the planners ask this several times a step."""
     return all(map(math.isfinite, v.tolist()))
-
-
-def vector_norm(v: NDArray[np.float64]) -> float:
-    """Euclidean norm of a vector, exactly as ``np.linalg.norm`` computes it (the square root
-    of ``v.dot(v)``) without its argument handling, which costs three times the arithmetic."""
-    return math.sqrt(v.dot(v))
 
 
 def _advanced(position: NDArray[np.float64], velocity: NDArray[np.float64], dt_s: float) -> NDArray[np.float64]:

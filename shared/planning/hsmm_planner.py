@@ -9,9 +9,10 @@ from shared.learning.features import OnlineFeatures, facing_receiver_hands
 from shared.learning.forward import OnlineForward
 from shared.learning.model import TrainedModel
 from shared.learning.readout import AffineReadout
-from shared.planning.base import IntegratingPlanner, PlannerInput, vector_norm
+from shared.planning.base import IntegratingPlanner, PlannerInput
 from shared.planning.limits import PlanLimits
 from shared.planning.meeting_height import MeetingHeight
+from shared.vectors import vector_norm
 
 
 TRANSFER = 1
