@@ -111,11 +111,11 @@ class Record:
     def to_wire(self) -> dict[str, Any]:
         """The msgpack-ready map: nested records become maps, tuples become arrays."""
         wire: dict[str, Any] = {}
-        for field in dataclasses.fields(self):
-            value = getattr(self, field.name)
+        for name in field_names(type(self)):
+            value = getattr(self, name)
             if value is None:
                 continue
-            wire[field.name] = _to_wire_value(value)
+            wire[name] = _to_wire_value(value)
         return wire
 
 
@@ -125,6 +125,13 @@ def _to_wire_value(value: Any) -> Any:
     if isinstance(value, tuple):
         return list(value)
     return value
+
+
+@cache
+def field_names(record: type[Record]) -> tuple[str, ...]:
+    """The record's field names in order, looked up once: every message encoded asks, and
+    ``dataclasses.fields`` builds its answer anew each time."""
+    return tuple(f.name for f in dataclasses.fields(record))
 
 
 def required_fields(record: type[Record]) -> list[str]:
