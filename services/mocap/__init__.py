@@ -19,10 +19,7 @@ import dataclasses
 import time
 from typing import Any
 
-import numpy as np
-
 from shared.contract import HandoverStart, RobotState
-from shared.mocap import ObjectObservation
 
 HELP = "receiver hands: synthetic reactive receiver (default), demo replay or OptiTrack NatNet -> mocap/receiver"
 
@@ -63,83 +60,37 @@ def _config(tree: dict[str, Any], args: argparse.Namespace):
 
 
 def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
+    from services.mocap.feed import MocapFeed
     from services.mocap.sources import build_source
     from shared.config import section
     from shared.contract import ReceiverHands
     from shared.episode import EpisodeGate
-    from shared.mocap.clock import RobotClock
     from shared.runtime import ControlConfig, Ticker, service_node
 
     config = _config(tree, args)
     period_s = section(tree, "control", ControlConfig).period_s
     source = build_source(config)
-    start: HandoverStart | None = None
-    observation: ObjectObservation | None = None
     gate = EpisodeGate()
-    robot_clock = RobotClock() if config.on_robot_clock else None
     with service_node("mocap", tree) as node:
         node.subscribe(RobotState)
         node.subscribe(HandoverStart)
-        publish = node.publisher(ReceiverHands)
-
-        def emit(now_s: float) -> None:
-            """Step the source to ``now_s`` and publish its frame (or count why there is none)."""
-            frame = source.next_frame(now_s, scene=observation)
-            if frame is None or frame.stale:
-                node.counters.add("stale_frames" if frame is not None else "no_frame")
-            else:
-                stance = source.stance()
-                publish.put(ReceiverHands(
-                    left=frame.left.tolist(),
-                    right=frame.right.tolist(),
-                    object=None if frame.object is None else frame.object.tolist(),
-                    phase=None if frame.phase is None else str(frame.phase),
-                    height_m=frame.height_m if frame.height_m is not None else config.receiver_height_m,
-                    stand=None if stance is None else [stance.standing_x_m, stance.lateral_y_m],
-                ))
-            for name, value in source.counts().items():
-                node.counters.set(name, value)
-
+        feed = MocapFeed(source, on_robot_clock=config.on_robot_clock, receiver_height_m=config.receiver_height_m,
+                         publish=node.publisher(ReceiverHands), counters=node.counters)
         ticker = Ticker(period_s)
         try:
             while not node.stop.is_set():
                 # on the robot's clock the inputs never end early: each state is the next tick
-                until_s = None if robot_clock is not None else ticker.next_s
+                until_s = None if feed.on_robot_clock else ticker.next_s
                 for message in gate.screen(node.messages(until_s=until_s), node.counters):
                     match message:
                         case HandoverStart() as announced:
-                            start = announced
-                            source.on_handover_start(announced)
+                            feed.on_handover_start(announced)
                         case RobotState() as state:
-                            observation = observe_object(state, start)
-                            if robot_clock is not None:
-                                emit(robot_clock.time_of(state))
-                if robot_clock is None:
-                    emit(time.monotonic())
+                            feed.on_state(state)
+                if not feed.on_robot_clock:
+                    feed.emit(time.monotonic())
                     if ticker.advance():
                         node.counters.add("overruns")
         finally:
-            source.close()
+            feed.close()
     return 0
-
-
-def observe_object(state: RobotState, start: HandoverStart | None) -> ObjectObservation:
-    """What the synthetic receiver sees of the object: where it is, its size, who holds it.
-
-    Sizes come from the simulator's ``event/handover_start``; before the first one
-    the robot's hand distance stands in for the width.
-    """
-    if start is None:
-        width_m = float(np.linalg.norm(np.subtract(state.hands.left, state.hands.right)))
-        depth_m, shape = 0.0, None
-    else:
-        width_m, depth_m, shape = start.detail.grip_width_m, start.detail.depth_m, start.detail.shape
-    held_by_robot, held_by_receiver = state.held_by_robot, state.held_by_receiver
-    return ObjectObservation(
-        position=state.object.position,
-        half_width_m=min(width_m / 2, 1.0),
-        half_depth_m=min(depth_m / 2, 1.0),
-        rounded=shape in ("cylinder", "sphere"),
-        released=held_by_robot is not None and not any(held_by_robot),
-        attached=None if held_by_receiver is None else all(held_by_receiver),
-    )

@@ -10,6 +10,14 @@ controller would. Commands that descend from mocap frames older than the
 current handover (``origin`` before its start) are still in flight from the
 previous one and are ignored (``EpisodeGate``): acting on them would yank the
 new object.
+
+``--with-mocap`` runs the mocap service in this process (``services.mocap.feed``): its
+synthetic person is stepped right after each state, on the simulated clock as in its own
+process, publishes ``mocap/receiver`` and ``stats/mocap`` as ever, and moves the receiver's
+hands here without crossing the bus. That saves the two deliveries a frame costs between
+the two processes (the state to the person, the hands back), which at a 1 kHz control rate
+is a large share of a 2-core machine (docs/topology.md). Its settings are the ``mocap``
+section's (``--set mocap.seed=3``); a wall-clock source (OptiTrack) keeps its own process.
 """
 
 from __future__ import annotations
@@ -19,7 +27,11 @@ import dataclasses
 import logging
 import os
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from services.mocap.sources import MocapConfig
+    from shared.mocap import MocapSource
 
 HELP = "MuJoCo simulation of both arms, the object and the receiver: robot/command -> robot/state"
 LOG = logging.getLogger("handover.sim")
@@ -42,6 +54,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--await-trials", action="store_true",
         help="start a handover only on event/trial_request (a study drives the cell; shared/sim/trials.py)",
     )
+    parser.add_argument(
+        "--with-mocap", action="store_true",
+        help="run the mocap service (the mocap section's source, on the simulated clock) in this process; "
+             "it still publishes mocap/receiver",
+    )
 
 
 def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
@@ -55,11 +72,15 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
     from shared.episode import EpisodeGate
     from shared.robot import MountConfig
     from shared.robot.posture import configured_rest_posture
-    from shared.runtime import ControlConfig, Ticker, service_node
+    from shared.runtime import ControlConfig, Ticker, host_service, service_node
     from shared.sim import SimConfig, Simulator
     from shared.sim.episode import EpisodeConfig, EpisodeMonitor
     from shared.sim.trials import TrialRequests
 
+    if args.with_mocap:
+        from services.mocap.feed import MocapFeed
+
+    hosted_mocap = _hosted_mocap(tree) if args.with_mocap else None
     mount = dataclasses.replace(section(tree, "robot", MountConfig), collision="mesh")
     period_s = section(tree, "control", ControlConfig).period_s
     simulator = Simulator(dataclasses.replace(section(tree, "sim", SimConfig), mount=mount, command_period_s=period_s),
@@ -80,7 +101,14 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
     tick = 0
     with service_node("sim", tree) as node:
         node.subscribe(RobotCommand)
-        node.subscribe(ReceiverHands)
+        feed = None
+        if hosted_mocap is None:
+            node.subscribe(ReceiverHands)
+        else:
+            source, mocap_config = hosted_mocap
+            mocap_counters = host_service(node, "mocap", tree)
+            feed = MocapFeed(source, on_robot_clock=True, receiver_height_m=mocap_config.receiver_height_m,
+                             publish=node.publisher(ReceiverHands, service="mocap"), counters=mocap_counters)
         publish_state = node.publisher(RobotState)
         announce_start = node.publisher(HandoverStart)
         announce_end = node.publisher(HandoverEnd)
@@ -92,13 +120,23 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
             name = trial.object_name
             state = simulator.reset(name)
             depth_m, width_m, height_m = simulator.obj.size_m
-            gate.start(announce_start.put(HandoverStart(detail=HandoverStartDetail(
+            announced = announce_start.put(HandoverStart(detail=HandoverStartDetail(
                 index=index, object=name, grip_width_m=simulator.obj.grip_width_m,
                 shape=simulator.obj.shape.value, depth_m=depth_m, width_m=width_m, height_m=height_m,
                 controller=trial.controller, trial=trial.trial,
-            ))))
+            )))
+            gate.start(announced)
+            if feed is not None:
+                feed.on_handover_start(announced)
             LOG.info("handover %d: %s", index, name)
             return EpisodeMonitor(episode, index=index, object_name=name, start=state)
+
+        def move_receiver(frame: ReceiverHands) -> None:
+            if figure is not None:
+                figure.update(frame)
+            # A person who has taken the object keeps it, whatever phase the
+            # source reports: only the robot's release can drop it.
+            simulator.set_receiver_hands(frame.left, frame.right, grasping=True)
 
         gate = EpisodeGate()
         index = 0
@@ -109,17 +147,17 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
                 match message:
                     case RobotCommand(q=q, gripper=gripper):
                         simulator.apply_command(q, gripper)
-                    case ReceiverHands(left=left, right=right) as frame:
-                        if figure is not None:
-                            figure.update(frame)
-                        # A person who has taken the object keeps it, whatever phase the
-                        # source reports: only the robot's release can drop it.
-                        simulator.set_receiver_hands(left, right, grasping=True)
+                    case ReceiverHands() as frame:
+                        move_receiver(frame)
                     case TrialRequest(detail=detail):
                         if (problem := trials.request(detail)) is not None:
                             node.report_invalid("trial_request", problem)
             state = simulator.step(period_s)
-            publish_state.put(state_message(state, sim_time_s=(tick + 1) * period_s))
+            published = publish_state.put(state_message(state, sim_time_s=(tick + 1) * period_s))
+            if feed is not None:
+                mocap_counters.add("received")  # as its own process counts each state it takes
+                if (frame := feed.on_state(published)) is not None:
+                    move_receiver(frame)
             if video is not None and tick % ticks_per_frame == 0:
                 video.capture(figure.segments())
             tick += 1
@@ -135,7 +173,23 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
                 node.counters.add("overruns")
             if tick % ticks_per_second == 0:  # simulated over wall-clock time, in thousandths
                 node.counters.set("real_time_permille", round(1000 * ticker.real_time_factor))
+    if feed is not None:
+        feed.close()
     if video is not None:
         video.close(timeout_s=VIDEO_CLOSE_S)
         LOG.info("wrote %d video frames to %s", video.frames, args.video)
     return 0
+
+
+def _hosted_mocap(tree: dict[str, Any]) -> tuple[MocapSource, MocapConfig]:
+    """The mocap source ``--with-mocap`` steps here, and its settings; ConfigError for a
+    source that runs on the wall clock."""
+    from services.mocap.sources import MocapConfig, build_source
+    from shared.config import section
+    from shared.errors import ConfigError
+
+    config = section(tree, "mocap", MocapConfig)
+    if not config.on_robot_clock:
+        raise ConfigError(f"--with-mocap steps the mocap source on the simulated clock; mocap.source={config.source} "
+                          f"with mocap.clock={config.clock or 'wall'} runs on the wall clock: start the mocap service")
+    return build_source(config), config

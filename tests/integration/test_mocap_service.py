@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 import socket
+import subprocess
+import sys
 import threading
 import time
 
@@ -11,7 +13,7 @@ import numpy as np
 import pytest
 
 from services.cli.demo.cell import wait_for_services
-from services.mocap import observe_object
+from services.mocap.feed import observe_object
 from services.mocap.sources import MocapConfig, build_source
 from shared.bus import BusConfig, Node
 from shared.config import load_config, section
@@ -19,7 +21,7 @@ from shared.contract import HandPair, ObjectPose, ReceiverHands, RobotState
 from shared.mocap.clock import RobotClock
 from shared.data import SynthConfig, write_synthetic_dataset
 from shared.runtime import ControlConfig
-from tests.conftest import free_port
+from tests.conftest import REPO, free_port
 from tests.unit.test_mocap_natnet_client import FakeMotive, frame_packet
 
 pytestmark = pytest.mark.integration
@@ -125,3 +127,41 @@ def test_natnet_source_publishes_what_a_motive_server_streams(cell):
     np.testing.assert_allclose(frames[-1]["right"], [0.6, 0.2, 1.1], atol=1e-5)
     counters = json.loads(listing.stdout)["services"]["mocap"]
     assert counters["natnet_frames"] >= 10 and counters["natnet_malformed"] == 0
+
+
+def test_a_simulator_hosting_mocap_steps_the_person_right_after_each_state(cell):
+    """``sim --with-mocap``: one ``mocap/receiver`` frame per ``robot/state``, published just
+    after it in the same tick; mocap listed and counted as a service of its own; and the
+    person's hands move in the simulated world with no mocap process (they take the object)."""
+    states: dict[int, RobotState] = {}
+    frames: dict[int, ReceiverHands] = {}
+    with Node("probe", BusConfig(cell=cell.cell, connect=(cell.endpoint,))) as node:
+        node.subscribe(RobotState)
+        node.subscribe(ReceiverHands)
+        sim = cell.service("sim", "--with-mocap", "--objects", "book", "--set", "mocap.receiver_height_m=1.7")
+        deadline = time.monotonic() + 60.0
+        while time.monotonic() < deadline and not any(any(s.held_by_receiver or ()) for s in states.values()):
+            received = node.receive(timeout_s=0.5)
+            if received is not None:
+                message = received.message
+                (states if isinstance(message, RobotState) else frames)[message.seq] = message
+        listing = cell.cli("list", "--json", "--wait", "1.5")
+    assert sim.poll() is None, sim.stderr.read() if sim.stderr else ""
+    assert any(any(s.held_by_receiver or ()) for s in states.values()), "the receiver took the object within 60 s"
+    paired = sorted(set(states) & set(frames))
+    assert len(paired) > 100 and len(paired) >= len(states) - 2, (len(paired), len(states), len(frames))
+    for seq in paired:  # frame k is computed from state k, before state k + 1 is sent
+        assert states[seq].stamp <= frames[seq].stamp
+        if seq + 1 in states:
+            assert frames[seq].stamp <= states[seq + 1].stamp
+    assert {f.phase for f in frames.values()} >= {"idle", "reach"}
+    services = json.loads(listing.stdout)["services"]
+    assert {"sim", "mocap"} <= set(services), services
+    assert services["mocap"]["published"] > 100 and services["mocap"]["received"] >= services["mocap"]["published"]
+
+
+def test_a_simulator_refuses_to_host_a_wall_clock_source():
+    result = subprocess.run([sys.executable, "-m", "services.sim", "--with-mocap", "--set", "mocap.clock=wall"],
+                            cwd=REPO, capture_output=True, text=True, timeout=120)
+    assert result.returncode != 0
+    assert "--with-mocap" in result.stderr and "start the mocap service" in result.stderr, result.stderr[-2000:]
