@@ -2,11 +2,12 @@
 router at 120 Hz; p99 mocap -> robot/command and every loss for N = 1, 2, 4, 8, the
 transport floor beside them, the CPU each kind of process took, and py-spy CPU profiles of
 some of cell0's services (``--profile``: by default its simulator, each cell's largest
-consumer, and its ik, or the chain that runs it). Each N runs twice, one after the other:
-hsmm, grip and ik as three processes per cell, and in one (``services.chain``).
+consumer, and its ik, or the chain that runs it). Each N runs in each layout, one after the
+other: hsmm, grip and ik as three processes per cell, in one (``services.chain``), and in one
+with the synthetic person in the simulator's process (``sim --with-mocap``).
 Writes bench/results/cells.json.
 Usage: python bench/bench_cells.py [--duration 10] [--cells 1 2 4 8] [--mode peer] [--profile sim ik]
-       [--stage-processes one-per-stage chain]
+       [--stage-processes one-per-stage chain chain+mocap-in-sim]
 """
 
 from __future__ import annotations
@@ -20,8 +21,9 @@ from cellrun import run
 from services.cli.demo.cell import CellError
 from common import write_results
 
-LAYOUTS = {"one-per-stage": False, "chain": True}
-"""``--stage-processes``: hsmm, grip and ik as three processes per cell, or in one."""
+LAYOUTS = {"one-per-stage": (False, False), "chain": (True, False), "chain+mocap-in-sim": (True, True)}
+"""``--stage-processes``: hsmm, grip and ik as three processes per cell, or in one; and
+whether the cell's synthetic person runs in its simulator's process (``mocap_in_sim``)."""
 
 
 def cpu_by_kind(cpu: dict[str, float]) -> dict[str, float]:
@@ -40,14 +42,16 @@ def main() -> None:
     parser.add_argument("--mode", default="peer", choices=["client", "peer"])
     parser.add_argument("--profile", nargs="*", default=["sim", "ik"], help="cell0's services to sample with py-spy")
     parser.add_argument("--stage-processes", nargs="+", default=list(LAYOUTS), choices=list(LAYOUTS),
-                        help="hsmm, grip and ik as a process each, in one (services.chain), or both in turn")
+                        help="hsmm, grip and ik as a process each, in one (services.chain), in one with the "
+                             "person in the simulator (sim --with-mocap), or each in turn")
     args = parser.parse_args()
     rows: list[dict[str, object]] = []
     results = {"rate_hz": args.rate, "mode": args.mode, "duration_s": args.duration, "rows": rows}
     for n, layout in ((n, layout) for n in args.cells for layout in args.stage_processes):
         try:
             case = run(cells=n, rate_hz=args.rate, duration_s=args.duration, mode=args.mode,
-                       startup_s=60.0 + 30.0 * n, profile=args.profile, chain=LAYOUTS[layout])
+                       startup_s=60.0 + 30.0 * n, profile=args.profile, chain=LAYOUTS[layout][0],
+                       mocap_in_sim=LAYOUTS[layout][1])
         except CellError as error:  # the machine could not even start N cells: that is the answer for N
             rows.append({"cells": n, "stage_processes": layout, "failed": str(error).splitlines()[0]})
             write_results("cells", results)

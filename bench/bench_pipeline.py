@@ -1,10 +1,11 @@
 """End to end, mocap frame -> robot/command, every service a process and the sim running,
 with the transport floor (a source and four trivial relays, same router and Zenoh mode)
 measured beside it in the same run; at 120 Hz and 1 kHz, peer (default) and client mode;
-each once with hsmm, grip and ik as three processes and once in one (``services.chain``,
-``cellrun.run(chain=True)``), one after the other; and at 120 Hz the lab topology
-(``cellrun.run(mesh=True)``: two linked routers stand for the mocap PC and the robot PC, the
-cell and the floor split over them).
+each once with hsmm, grip and ik as three processes, once in one (``services.chain``,
+``cellrun.run(chain=True)``) and once in one with the synthetic person in the simulator's
+process as well (``sim --with-mocap``, ``cellrun.run(chain=True, mocap_in_sim=True)``), one
+after the other; and at 120 Hz the lab topology (``cellrun.run(mesh=True)``: two linked
+routers stand for the mocap PC and the robot PC, the cell and the floor split over them).
 
 For each case it says whether the issue's targets hold: at 120 Hz p99 <= 4 ms and
 <= 1.5x the floor's p99; at 1 kHz the source sent every frame, no stage dropped or
@@ -12,7 +13,7 @@ skipped anything (cellrun.DROP_COUNTERS, summed over every service's stats), eve
 became a command but those a handover start made moot by design (cellrun.BOUNDARY_COUNTERS)
 and p99 <= one frame period. Writes bench/results/pipeline.json.
 Usage: python bench/bench_pipeline.py [--duration 10] [--fast-duration 60] [--rates 120 1000]
-       [--modes peer client] [--profile ik ...] [--no-mesh] [--no-chain]
+       [--modes peer client] [--profile ik ...] [--no-mesh] [--no-chain] [--no-mocap-in-sim]
 """
 
 from __future__ import annotations
@@ -58,19 +59,25 @@ def main() -> None:
                         help="leave out the lab topology (two linked routers, the cell split over them; 120 Hz only)")
     parser.add_argument("--no-chain", action="store_true",
                         help="leave out the cases with hsmm, grip and ik in one process (services.chain)")
+    parser.add_argument("--no-mocap-in-sim", action="store_true",
+                        help="leave out the cases with the chain and the synthetic person in the simulator (sim --with-mocap)")
     args = parser.parse_args()
-    layouts = [(False, False)] + ([] if args.no_chain else [(False, True)]) + ([] if args.no_mesh else [(True, False)])
+    # (mesh, chain, mocap_in_sim)
+    layouts = ([(False, False, False)] + ([] if args.no_chain else [(False, True, False)])
+               + ([] if args.no_chain or args.no_mocap_in_sim else [(False, True, True)])
+               + ([] if args.no_mesh else [(True, False, False)]))
     # the slow cases first, the mesh's among them: a 1 kHz case leaves the machine loaded for a while
-    plan = sorted(((rate, mode, mesh, chain) for rate in args.rates for mode in args.modes for mesh, chain in layouts
-                   if rate <= 120 or not mesh), key=lambda case: case[0] > 120)
+    plan = sorted(((rate, mode, *layout) for rate in args.rates for mode in args.modes for layout in layouts
+                   if rate <= 120 or not layout[0]), key=lambda case: case[0] > 120)
     cases = []
-    for rate, mode, mesh, chain in plan:
+    for rate, mode, mesh, chain, mocap_in_sim in plan:
         fast = rate > 120
         case = run(cells=1, rate_hz=rate, duration_s=args.fast_duration if fast else args.duration, mode=mode,
-                   floor=not args.no_floor, profile=args.profile if fast else (), mesh=mesh, chain=chain)
+                   floor=not args.no_floor, profile=args.profile if fast else (), mesh=mesh, chain=chain,
+                   mocap_in_sim=mocap_in_sim)
         case["verdict"] = verdict(case)
-        print(json.dumps({k: case[k] for k in ("rate_hz", "mode", "topology", "stage_processes", "end_to_end_ms",
-                                               "floor_ms", "verdict")}), flush=True)
+        print(json.dumps({k: case[k] for k in ("rate_hz", "mode", "topology", "stage_processes", "mocap_process",
+                                               "end_to_end_ms", "floor_ms", "verdict")}), flush=True)
         cases.append(case)
     write_results("pipeline", {"cases": _merged(cases)})
 
@@ -83,11 +90,12 @@ def _merged(cases: list[dict]) -> list[dict]:
     ran = {_case_key(c) for c in cases}
     kept = [c for c in previous if _case_key(c) not in ran]
     return sorted(cases + kept, key=lambda c: (c.get("topology") == "mesh", c["rate_hz"], c["mode"] != "peer",
-                                               c.get("stage_processes") == "chain"))
+                                               c.get("stage_processes") == "chain", c.get("mocap_process") == "sim"))
 
 
-def _case_key(case: dict) -> tuple[float, str, str, str]:
-    return case["rate_hz"], case["mode"], case.get("topology", "one router"), case.get("stage_processes", "one per stage")
+def _case_key(case: dict) -> tuple[float, str, str, str, str]:
+    return (case["rate_hz"], case["mode"], case.get("topology", "one router"),
+            case.get("stage_processes", "one per stage"), case.get("mocap_process", "own"))
 
 
 if __name__ == "__main__":

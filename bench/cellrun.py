@@ -272,15 +272,26 @@ def summarise_profile(collapsed: str, top: int = 12) -> dict[str, object]:
     return {"samples": total, "self": share(own) if total else {}, "inclusive": share(inclusive) if total else {}}
 
 
+def _process_of(service: str, chain: bool, mocap_in_sim: bool) -> str:
+    """The process that runs ``service`` in a cell of that layout."""
+    if chain and service in CHAINED:
+        return "chain"
+    return "sim" if mocap_in_sim and service == "mocap" else service
+
+
 def run(*, cells: int, rate_hz: float, duration_s: float, mode: str, startup_s: float = 90.0,
-        floor: bool = True, profile: Sequence[str] = (), mesh: bool = False, chain: bool = False) -> dict[str, object]:
+        floor: bool = True, profile: Sequence[str] = (), mesh: bool = False, chain: bool = False,
+        mocap_in_sim: bool = False) -> dict[str, object]:
     """Start ``cells`` full pipelines on one router (``mesh``: one cell split over two linked
-    routers; ``chain``: each cell's stages in one process), measure for ``duration_s`` after
-    warm-up. Raises ``CellError`` when a service does not come up within ``startup_s``."""
+    routers; ``chain``: each cell's stages in one process; ``mocap_in_sim``: each cell's
+    synthetic person in its simulator's process, ``sim --with-mocap``), measure for
+    ``duration_s`` after warm-up. Raises ``CellError`` when a service does not come up
+    within ``startup_s``."""
     if mesh and cells != 1:
         raise ValueError("the mesh topology runs one cell")
-    if mesh and chain:
-        raise ValueError("the mesh topology splits the stages over two hosts; a chain runs them in one process")
+    if mesh and (chain or mocap_in_sim):
+        raise ValueError("the mesh topology splits the services over two hosts, one process each")
+    own_process = [name for name in SERVICES if not (mocap_in_sim and name == "mocap")]
     overrides = ("--set", f"control.rate_hz={rate_hz:g}", "--set", f"bus.zenoh_config={MODES[mode]}")
     with tempfile.TemporaryDirectory() as tmp:
         first = LocalCell(log_dir=Path(tmp) / "cell0", cell="cell0", extra_args=overrides)
@@ -301,17 +312,18 @@ def run(*, cells: int, rate_hz: float, duration_s: float, mode: str, startup_s: 
             running += others
             observer = Observer(first.endpoint, "bench/floor/4")
             for cell in pipelines:
-                for name in SERVICES:
+                for name in own_process:
                     if not (chain and name in CHAINED):
                         host_of(cell, name).start(name)
                 if chain:
                     cell.start("chain", "--stages", ",".join(CHAINED))
             for cell in pipelines:
-                cell.wait_until_alive(observer.session, list(SERVICES), timeout_s=startup_s)
+                cell.wait_until_alive(observer.session, own_process, timeout_s=startup_s)
             for cell in pipelines:
-                host_of(cell, "sim").start("sim")
+                host_of(cell, "sim").start("sim", *(["--with-mocap"] if mocap_in_sim else []))
             for cell in pipelines:
-                cell.wait_until_alive(observer.session, ["sim"], timeout_s=startup_s)
+                cell.wait_until_alive(observer.session, ["sim"] + (["mocap"] if mocap_in_sim else []),
+                                      timeout_s=startup_s)
             if floor:
                 relays = _start_floor(first.endpoint, mode, "bench/floor", rate_hz,
                                       None if robot_host is None else robot_host.endpoint)
@@ -325,8 +337,7 @@ def run(*, cells: int, rate_hz: float, duration_s: float, mode: str, startup_s: 
             cpu_before["observer"] = time.process_time()
             ticks_before = machine_ticks()
             stats_before = observer.stats_snapshot()
-            sampled = list(dict.fromkeys("chain" if chain and name in CHAINED else name  # the process running it
-                                         for name in profile))
+            sampled = list(dict.fromkeys(_process_of(name, chain, mocap_in_sim) for name in profile))
             if PY_SPY.exists():
                 profilers = {name: _profile(processes[f"cell0/{name}"].pid, duration_s, Path(tmp) / f"{name}.profile")
                              for name in sampled}
@@ -380,6 +391,7 @@ def run(*, cells: int, rate_hz: float, duration_s: float, mode: str, startup_s: 
         "cells": cells, "rate_hz": rate_hz, "duration_s": duration_s, "mode": mode,
         "topology": "mesh" if mesh else "one router",
         "stage_processes": "chain" if chain else "one per stage",
+        "mocap_process": "sim" if mocap_in_sim else "own",
         "load_average_during": load_during,
         "steal_percent_during": steal,
         "end_to_end_ms": end_to_end, "floor_ms": floor_ms if floor else None, "floor_relays": RELAYS if floor else 0,

@@ -72,7 +72,12 @@ def _one_router(case: dict) -> bool:
 
 
 def _chained(case: dict) -> bool:
-    return case.get("stage_processes") == "chain"
+    """hsmm, grip and ik in one process, mocap in its own."""
+    return case.get("stage_processes") == "chain" and not _mocap_in_sim(case)
+
+
+def _mocap_in_sim(case: dict) -> bool:
+    return case.get("mocap_process") == "sim"
 
 
 def pipeline() -> str:
@@ -126,6 +131,14 @@ def pipeline_chain() -> str:
             f"{'; '.join(measured)}; the chain process's CPU (% of one core): {cpu}; load average "
             f"{_loads(*(c['load_average_during'] for c in cases))}{_steal(cases)}, see docs/topology.md | "
             f"`bench/bench_pipeline.py` |")
+
+
+def pipeline_mocap_in_sim() -> str:
+    cases = [c for c in _load("pipeline")["cases"] if _mocap_in_sim(c)]
+    measured = [_slow(c) if c["rate_hz"] <= 120 else f"{c['rate_hz']:g} Hz {_fast(c)}" for c in cases]
+    return (f"| the same chained, with the synthetic person in the simulator's process (`sim --with-mocap`) | "
+            f"{'; '.join(measured)}; load average {_loads(*(c['load_average_during'] for c in cases))}"
+            f"{_steal(cases)}, see docs/topology.md | `bench/bench_pipeline.py` |")
 
 
 def cells() -> str:
@@ -296,7 +309,7 @@ def bus() -> str:
             f"{_loads(data['load_average']['before'][:1], data['load_average']['after'][:1])} | `bench/bench_bus.py` |")
 
 
-ROWS: list[Callable[[], str]] = [bus, messages, hsmm_step, grip_step, ik_step, demo_hsmm, demo_baseline, demo_replay, pipeline, pipeline_mesh, pipeline_fast, pipeline_chain, cells,
+ROWS: list[Callable[[], str]] = [bus, messages, hsmm_step, grip_step, ik_step, demo_hsmm, demo_baseline, demo_replay, pipeline, pipeline_mesh, pipeline_fast, pipeline_chain, pipeline_mocap_in_sim, cells,
                                  startup]
 
 
