@@ -133,8 +133,11 @@ def pipeline_chain() -> str:
             f"`bench/bench_pipeline.py` |")
 
 
-def pipeline_mocap_in_sim() -> str:
+def pipeline_mocap_in_sim() -> str | None:
+    """None until a run of ``bench_pipeline.py`` has measured this layout."""
     cases = [c for c in _load("pipeline")["cases"] if _mocap_in_sim(c)]
+    if not cases:
+        return None
     measured = [_slow(c) if c["rate_hz"] <= 120 else f"{c['rate_hz']:g} Hz {_fast(c)}" for c in cases]
     return (f"| the same chained, with the synthetic person in the simulator's process (`sim --with-mocap`) | "
             f"{'; '.join(measured)}; load average {_loads(*(c['load_average_during'] for c in cases))}"
@@ -309,7 +312,7 @@ def bus() -> str:
             f"{_loads(data['load_average']['before'][:1], data['load_average']['after'][:1])} | `bench/bench_bus.py` |")
 
 
-ROWS: list[Callable[[], str]] = [bus, messages, hsmm_step, grip_step, ik_step, demo_hsmm, demo_baseline, demo_replay, pipeline, pipeline_mesh, pipeline_fast, pipeline_chain, pipeline_mocap_in_sim, cells,
+ROWS: list[Callable[[], str | None]] = [bus, messages, hsmm_step, grip_step, ik_step, demo_hsmm, demo_baseline, demo_replay, pipeline, pipeline_mesh, pipeline_fast, pipeline_chain, pipeline_mocap_in_sim, cells,
                                  startup]
 
 
@@ -334,7 +337,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--write", action="store_true", help="replace the rows in README.md")
     args = parser.parse_args()
-    rows = [render() for render in ROWS]
+    rows = [row for render in ROWS if (row := render()) is not None]
     if args.write:
         write(rows)
     print("\n".join(rows))

@@ -21,7 +21,7 @@ from shared.contract import HandPair, ObjectPose, ReceiverHands, RobotState
 from shared.mocap.clock import RobotClock
 from shared.data import SynthConfig, write_synthetic_dataset
 from shared.runtime import ControlConfig
-from tests.conftest import REPO, free_port
+from tests.conftest import REPO, free_port, run_cli
 from tests.unit.test_mocap_natnet_client import FakeMotive, frame_packet
 
 pytestmark = pytest.mark.integration
@@ -145,7 +145,7 @@ def test_a_simulator_hosting_mocap_steps_the_person_right_after_each_state(cell)
             if received is not None:
                 message = received.message
                 (states if isinstance(message, RobotState) else frames)[message.seq] = message
-        listing = cell.cli("list", "--json", "--wait", "1.5")
+        services = _listed(cell, {"sim", "mocap"})
     assert sim.poll() is None, sim.stderr.read() if sim.stderr else ""
     assert any(any(s.held_by_receiver or ()) for s in states.values()), "the receiver took the object within 60 s"
     paired = sorted(set(states) & set(frames))
@@ -155,9 +155,20 @@ def test_a_simulator_hosting_mocap_steps_the_person_right_after_each_state(cell)
         if seq + 1 in states:
             assert frames[seq].stamp <= states[seq + 1].stamp
     assert {f.phase for f in frames.values()} >= {"idle", "reach"}
-    services = json.loads(listing.stdout)["services"]
     assert {"sim", "mocap"} <= set(services), services
     assert services["mocap"]["published"] > 100 and services["mocap"]["received"] >= services["mocap"]["published"]
+
+
+def _listed(cell, names: set[str], timeout_s: float = 20.0) -> dict[str, dict]:
+    """``handover list``'s services once all of ``names`` are among them (or at the deadline:
+    what it listed last), on a loaded machine a listing can miss a stats message."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        listing = cell.cli("list", "--json", "--wait", "1.5")
+        assert listing.returncode == 0, listing.stderr
+        services = json.loads(listing.stdout)["services"]
+        if names <= set(services) or time.monotonic() > deadline:
+            return services
 
 
 def test_a_simulator_refuses_to_host_a_wall_clock_source():
@@ -165,3 +176,13 @@ def test_a_simulator_refuses_to_host_a_wall_clock_source():
                             cwd=REPO, capture_output=True, text=True, timeout=120)
     assert result.returncode != 0
     assert "--with-mocap" in result.stderr and "start the mocap service" in result.stderr, result.stderr[-2000:]
+
+
+@pytest.mark.slow
+def test_a_demo_with_the_person_in_the_simulator_hands_over(tmp_path):
+    result = run_cli("demo", "--chain", "--mocap-in-sim", "--handovers", "1", "--objects", "book",
+                     "--receiver-height", "1.7", "--out", str(tmp_path), "--json", timeout_s=400)
+    assert result.returncode == 0, result.stderr[-3000:]
+    summary = json.loads(result.stdout)
+    assert summary["succeeded"] == 1 and summary["dropped"] == 0, summary["per_handover"]
+    assert "mocap" not in summary["exit_codes"] and summary["exit_codes"].get("sim") == 0, summary["exit_codes"]

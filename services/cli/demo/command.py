@@ -28,6 +28,8 @@ def add_command(subparsers: argparse._SubParsersAction) -> None:
     demo.add_argument("--controller", choices=CONTROLLERS, default="hsmm")
     demo.add_argument("--chain", action="store_true",
                       help="run the controller, grip and ik in one process (handover run chain; docs/topology.md)")
+    demo.add_argument("--mocap-in-sim", action="store_true",
+                      help="run the synthetic person in the simulator's process (sim --with-mocap; docs/topology.md)")
     demo.add_argument("--robot", choices=ROBOTS, default="sim",
                       help="sim (MuJoCo cell) or franka-sim (the franka driver on franky-sim's FR3s, docs/robot.md)")
     demo.add_argument("--receiver-height", type=float, default=None, metavar="M",
@@ -72,16 +74,14 @@ def demo_command(args: argparse.Namespace) -> int:
     franka = args.robot == "franka-sim"
     if franka and args.video:
         raise CellError("--video renders the MuJoCo cell; franky-sim has no cell to render")
+    if franka and args.mocap_in_sim:
+        raise CellError("--mocap-in-sim hosts the person in the MuJoCo simulator; with franka-sim mocap runs on its own")
     comparison = human_comparison(tree, args.controller, args.receiver_demo)
     service_args = (["--config", str(args.config)] if args.config else []) + [
         arg for override in args.overrides + (["robot.model=fr3"] if franka else []) + _replay_start(comparison)
         for arg in ("--set", override)]
     cell = LocalCell(log_dir=out / "logs", extra_args=tuple(service_args))
-    mocap_args = ["--seed", str(args.seed)]
-    if args.receiver_height is not None:
-        mocap_args += ["--receiver-height", str(args.receiver_height)]
-    if args.receiver_demo is not None:
-        mocap_args += ["--receiver-demo", str(args.receiver_demo)]
+    mocap_args = [arg for setting in _mocap_settings(args) for arg in ("--set", setting)]
     progress = _progress(args.handovers)
     monitor = session = None
     try:
@@ -92,7 +92,8 @@ def demo_command(args: argparse.Namespace) -> int:
         monitor = CellMonitor(session, cell.cell)
         if args.record:
             cell.start("recorder", "--out", str(args.record))
-        cell.start("mocap", *mocap_args)
+        if not args.mocap_in_sim:
+            cell.start("mocap", *mocap_args)
         if args.chain:
             cell.start("chain", "--stages", f"{args.controller},grip,ik")
         else:
@@ -103,7 +104,8 @@ def demo_command(args: argparse.Namespace) -> int:
             view_url, view_port = _viewer_url(tree)
             cell.start("viewer", "--port", str(view_port))
         # the simulator starts the first handover: everyone must be listening by then
-        cell.wait_until_alive(session, ["mocap", args.controller, "grip", "ik"] + (["recorder"] if args.record else [])
+        cell.wait_until_alive(session, ([] if args.mocap_in_sim else ["mocap"]) + [args.controller, "grip", "ik"]
+                              + (["recorder"] if args.record else [])
                               + (["viewer"] if args.view else []))
         if view_url:
             print(f"live view: {view_url}", file=sys.stderr)
@@ -111,6 +113,8 @@ def demo_command(args: argparse.Namespace) -> int:
         sim_args = ["--objects", objects] if objects else []
         if args.video:
             sim_args += ["--video", str(out / "handover.mp4")]
+        if args.mocap_in_sim:
+            sim_args += ["--with-mocap", *mocap_args]
         if franka:  # the driver retries until franky-sim serves
             cell._spawn("franka.simulator", [])  # noqa: SLF001 (not a bus service: no --connect)
         cell.start("franka" if franka else "sim", *sim_args)
@@ -144,6 +148,17 @@ def demo_command(args: argparse.Namespace) -> int:
     else:
         _print_table(summary)
     return 0
+
+
+def _mocap_settings(args: argparse.Namespace) -> list[str]:
+    """The demo's receiver flags as ``mocap`` settings, the same for the mocap service and
+    for a simulator that hosts it (``--mocap-in-sim``)."""
+    settings = [f"mocap.seed={args.seed}"]
+    if args.receiver_height is not None:
+        settings.append(f"mocap.receiver_height_m={args.receiver_height}")
+    if args.receiver_demo is not None:
+        settings += ["mocap.source=replay-reach", f"mocap.demo={args.receiver_demo}"]
+    return settings
 
 
 def _viewer_url(tree: dict) -> tuple[str, int]:
