@@ -192,7 +192,9 @@ def _marked(data: bytes) -> bool:
     return isinstance(message, dict) and message.get("seq") == MARK
 
 
-def test_the_chain_identity_runs_the_planner_grip_and_ik_on_a_secured_bus(tmp_path):
+@pytest.mark.parametrize("mocap_in_sim", [False, True], ids=["mocap-own-process", "mocap-in-sim"])
+def test_the_chain_identity_runs_the_planner_grip_and_ik_on_a_secured_bus(tmp_path, mocap_in_sim):
+    """... and the simulator's identity may host the synthetic person (``sim --with-mocap``)."""
     secrets = tmp_path / "secrets"
     assert run_cli("secrets", "--out", str(secrets)).returncode == 0
     cell = LocalCell(log_dir=tmp_path / "logs", secrets_dir=secrets)
@@ -201,12 +203,13 @@ def test_the_chain_identity_runs_the_planner_grip_and_ik_on_a_secured_bus(tmp_pa
                                              credentials=str(secrets / "observer.cred")))
     monitor = CellMonitor(observer, cell.cell)
     try:
-        cell.start("mocap")
+        if not mocap_in_sim:
+            cell.start("mocap")
         cell.start("chain")  # as the chain identity, with what the planner, grip and ik may publish
-        cell.wait_until_alive(observer, ["mocap", "chain", "hsmm", "grip", "ik"])
-        cell.start("sim", "--objects", "book")
+        cell.wait_until_alive(observer, ([] if mocap_in_sim else ["mocap"]) + ["chain", "hsmm", "grip", "ik"])
+        cell.start("sim", "--objects", "book", *(["--with-mocap"] if mocap_in_sim else []))
         wait_for(lambda: len(monitor.trace.of(RobotCommand)) > 30, 90, "commands from the chain's ik")
-        wait_for(lambda: {"chain", "hsmm", "grip", "ik"} <= set(monitor.trace.stats), 30, "each stage's stats")
+        wait_for(lambda: {"chain", "hsmm", "grip", "ik", "mocap"} <= set(monitor.trace.stats), 30, "each stage's stats")
     finally:
         monitor.close()
         observer.close()
