@@ -67,8 +67,9 @@ def _slow(case: dict) -> str:
 
 
 def _one_router(case: dict) -> bool:
-    """One router, hsmm, grip and ik a process each: the default cell."""
-    return case.get("topology", "one router") == "one router" and not _chained(case)
+    """One router, hsmm, grip and ik a process each, mocap its own: the default cell."""
+    return (case.get("topology", "one router") == "one router"
+            and case.get("stage_processes", "one per stage") == "one per stage" and not _mocap_in_sim(case))
 
 
 def _chained(case: dict) -> bool:
