@@ -74,8 +74,7 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
     with service_node("mocap", tree) as node:
         node.subscribe(RobotState)
         node.subscribe(HandoverStart)
-        feed = MocapFeed(source, on_robot_clock=config.on_robot_clock, receiver_height_m=config.receiver_height_m,
-                         publish=node.publisher(ReceiverHands), counters=node.counters)
+        feed = MocapFeed(source, config, publish=node.publisher(ReceiverHands), counters=node.counters)
         ticker = Ticker(period_s)
         try:
             while not node.stop.is_set():

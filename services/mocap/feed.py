@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from services.mocap.sources import MocapConfig
 from shared.bus import Counters, Publisher
 from shared.contract import HandoverStart, ReceiverHands, RobotState
 from shared.mocap import MocapSource, ObjectObservation
@@ -19,15 +20,15 @@ from shared.mocap.clock import RobotClock
 class MocapFeed:
     """A source, what it sees of the object, and the frames it publishes.
 
-    ``on_robot_clock``: one frame per ``robot/state``, at the state's time (``on_state``
-    publishes it); else the caller's loop calls ``emit`` at its own rate.
+    On the robot's clock (``MocapConfig.on_robot_clock``) one frame per ``robot/state``, at
+    the state's time (``on_state`` publishes it); else the caller's loop calls ``emit`` at
+    its own rate.
     """
 
-    def __init__(self, source: MocapSource, *, on_robot_clock: bool, receiver_height_m: float | None,
-                 publish: Publisher, counters: Counters) -> None:
+    def __init__(self, source: MocapSource, config: MocapConfig, *, publish: Publisher, counters: Counters) -> None:
         self.source = source
-        self._robot_clock = RobotClock() if on_robot_clock else None
-        self._receiver_height_m = receiver_height_m
+        self._robot_clock = RobotClock() if config.on_robot_clock else None
+        self._receiver_height_m = config.receiver_height_m
         self._publish, self._counters = publish, counters
         self._start: HandoverStart | None = None
         self._observation: ObjectObservation | None = None

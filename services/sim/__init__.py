@@ -107,8 +107,8 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
         else:
             source, mocap_config = hosted_mocap
             mocap_counters = host_service(node, "mocap", tree)
-            feed = MocapFeed(source, on_robot_clock=True, receiver_height_m=mocap_config.receiver_height_m,
-                             publish=node.publisher(ReceiverHands, service="mocap"), counters=mocap_counters)
+            feed = MocapFeed(source, mocap_config, publish=node.publisher(ReceiverHands, service="mocap"),
+                             counters=mocap_counters)
         publish_state = node.publisher(RobotState)
         announce_start = node.publisher(HandoverStart)
         announce_end = node.publisher(HandoverEnd)
