@@ -11,7 +11,6 @@ wants the newest data, not a backlog); events are kept.
 from __future__ import annotations
 
 import collections
-import copy
 import logging
 import threading
 import time
@@ -95,10 +94,12 @@ def _stamped(message: M, **stamps: object) -> M:
     ``dataclasses.replace`` would re-check every field (~25 µs for a command, paid per
     message by every stage); the others were checked when ``message`` was built and a
     frozen record cannot have changed since, so checking only what changes keeps every check."""
-    stamped = copy.copy(message)
-    vars(stamped).pop(_RECEIVED_S, None)  # built here, not received
+    stamped = object.__new__(type(message))  # a frozen record's copy, as copy.copy makes it, at a third of its cost
+    values = vars(stamped)
+    values.update(vars(message))
+    values.pop(_RECEIVED_S, None)  # built here, not received
     for name, value in stamps.items():
-        object.__setattr__(stamped, name, _STAMP_SPECS[name].check(name, value))
+        values[name] = _STAMP_SPECS[name].check(name, value)
     return stamped
 
 

@@ -9,9 +9,11 @@ from __future__ import annotations
 from typing import Any, TypeVar
 
 import msgpack
+import msgspec
 
 from shared.contract.keys import message_type_for_key
 from shared.contract.messages import Message, check_version
+from shared.contract.record import encoding_view
 from shared.contract.typed import decode_typed
 from shared.errors import ContractError
 
@@ -20,9 +22,13 @@ MAX_MESSAGE_BYTES = 1 << 20
 M = TypeVar("M", bound=Message)
 
 
+_ENCODER = msgspec.msgpack.Encoder()
+
+
 def encode(message: Message) -> bytes:
-    """msgpack bytes of a (already validated) message."""
-    return msgpack.packb(message.to_wire(), use_bin_type=True)
+    """msgpack bytes of a (already validated) message: the map ``to_wire`` makes, built and
+    packed in C (``encoding_view``)."""
+    return _ENCODER.encode(msgspec.convert(message, encoding_view(type(message)), from_attributes=True))
 
 
 def unpack_map(data: bytes) -> dict[str, Any]:

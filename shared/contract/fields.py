@@ -13,7 +13,9 @@ from __future__ import annotations
 import math
 import sys
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cache
 from typing import Annotated, Any
 
 import msgspec
@@ -35,6 +37,15 @@ def _norm(values: tuple[float, ...]) -> float:
 
 def _is_number(value: Any) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+@cache
+def _checked_in_c(spec: FieldSpec) -> Callable[[Any], Any]:
+    """``spec``'s checks run by msgspec, raising ``msgspec.ValidationError``: the value
+    converted into a one-field struct (msgspec keeps a struct's compiled types; a bare type
+    it compiles on every call, at ten times the cost)."""
+    holder = msgspec.defstruct(f"{type(spec).__name__}Check", [("value", spec.msgspec_type())])
+    return lambda value: msgspec.convert({"value": value}, holder).value
 
 
 class FieldSpec(ABC):
@@ -273,6 +284,10 @@ class StageTimes(FieldSpec):
     stamp: Real = Real(0.0, 1e12)
 
     def check(self, name: str, value: Any) -> tuple[tuple[str, float, float], ...]:
+        try:  # the same checks in C at a tenth of the cost: every stage checks the trace it extends
+            return _checked_in_c(self)(value)
+        except (msgspec.ValidationError, TypeError):
+            pass  # refused, or not plain lists and numbers: the rows below accept it after all or name what is wrong
         if not isinstance(value, (list, tuple)) or len(value) > MAX_TRACE_STAGES:
             raise ContractError(f"field '{name}': expected at most {MAX_TRACE_STAGES} [stage, received_s, published_s] rows")
         rows = []

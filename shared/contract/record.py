@@ -156,6 +156,25 @@ def struct_for(record: type[Record]) -> type[msgspec.Struct]:
 
 
 @cache
+def encoding_view(record: type[Record]) -> type[msgspec.Struct]:
+    """A msgspec struct that encodes ``record`` as :meth:`Record.to_wire` maps it, in C.
+
+    Its fields are the record's, in order, untyped (the record checked its values when it
+    was built), nested records as their own views; each defaults to None and defaults are
+    omitted, so a field left None is left out of the map as ``to_wire`` leaves it out (an
+    older reader of a generic map refuses a nil where it expects a value).
+    Why: ``to_wire`` and ``msgpack.packb`` cost 5 us for a ``robot/state``, converting to
+    this view and encoding it a third of that, paid by every publisher for every message."""
+    definition = []
+    for f in dataclasses.fields(record):
+        spec = f.metadata["spec"]
+        inner = spec.inner if isinstance(spec, Optional) else spec
+        kind = encoding_view(inner.record) | None if isinstance(inner, Nested) else Any
+        definition.append((f.name, kind, None))
+    return msgspec.defstruct(f"{record.__name__}Encoding", definition, omit_defaults=True)
+
+
+@cache
 def _finisher(record: type[Record]) -> Callable[[dict[str, Any], dict[str, Any] | None], bool]:
     """What is left once msgspec has checked a record's values, found once per record type:
     nested records built (or, on construction, the already checked record kept), and the

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import msgpack
@@ -250,3 +251,12 @@ def test_handover_events_refuse_a_wrong_kind_or_a_missing_detail():
     wire["detail"]["grip_width_m"] = float("nan")
     with pytest.raises(ContractError, match="grip_width_m"):
         HandoverStart.from_wire(wire)
+
+
+@pytest.mark.parametrize("message", EXAMPLES, ids=lambda m: type(m).__name__)
+def test_encoding_in_c_makes_the_bytes_of_the_wire_map(message):
+    """``encode`` packs in C (``encoding_view``) what ``to_wire`` maps: unset optional fields
+    left out, nested records as maps, tuples as arrays, byte for byte."""
+    stamped = dataclasses.replace(message, seq=3, trace=(("hsmm", 1.5, 1.75),))
+    for record in (message, stamped):
+        assert encode(record) == msgpack.packb(record.to_wire(), use_bin_type=True)
