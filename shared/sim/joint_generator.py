@@ -146,6 +146,9 @@ class JointGenerator:
             self._max_velocity.tolist(), self._max_acceleration.tolist(), self._max_jerk.tolist())]
         ) + self._max_velocity * cycle_s
         self._middle = 0.5 * (self._lower + self._upper)
+        # per joint as plain floats, for the limit guard: (lower, upper, max acceleration, max jerk)
+        self._joint_limits = list(zip(self._lower.tolist(), self._upper.tolist(),
+                                      self._max_acceleration.tolist(), self._max_jerk.tolist()))
         self._free_half_range = 0.5 * (self._upper - self._lower) - stop_room
 
     @property
@@ -271,12 +274,13 @@ class JointGenerator:
             position, velocity = self._command + self._stream_velocity * age_s, self._stream_velocity
         else:
             position, velocity = self._command, self._at_rest
-        if not self._any_braking and self._clear_of_limits(position) and self._clear_of_limits(self._sample.position_rad):
+        clear = self._clear_of_limits(position) & self._clear_of_limits(self._sample.position_rad)
+        if not self._any_braking and np.count_nonzero(clear) == clear.size:
             return (self._commands, rule, self._no_joints, self._no_joints), position, velocity  # the usual case
-        return self._guarded_at_limits(rule, position, velocity)
+        return self._guarded_at_limits(rule, position, velocity, guarded=(~clear | self._braking).tolist())
 
-    def _guarded_at_limits(self, rule: object, position: np.ndarray,
-                           velocity: np.ndarray) -> tuple[tuple[object, ...], np.ndarray, np.ndarray]:
+    def _guarded_at_limits(self, rule: object, position: np.ndarray, velocity: np.ndarray,
+                           guarded: list[bool]) -> tuple[tuple[object, ...], np.ndarray, np.ndarray]:
         """The target held within the joint limits, and braking for a limit the arm could not
         otherwise stop at: a joint heading for a limit it could not stop at by next cycle
         brakes for it from now until the next command (Ruckig does not plan around position
@@ -285,16 +289,20 @@ class JointGenerator:
         Per joint on plain floats: it runs every cycle while any joint is within its
         full-speed stopping distance of a limit (a held object's posture can keep one there),
         where some 35 numpy calls on 14-vectors cost about as much as the physics step. The
-        same operations as on the arrays, so the same numbers."""
+        same operations as on the arrays, so the same numbers. Only the ``guarded`` joints
+        (near a limit, or braking) are gone through: for the others every step below leaves
+        the target as it is (``_clear_of_limits``), and skipping them halves the guard's cost
+        while a held posture keeps one or two joints near a limit."""
         current = self._sample
         positions, velocities = position.tolist(), velocity.tolist()
         accelerations = self._target_acceleration.tolist()
         braking, braking_at = self._braking.tolist(), self._braking_at.tolist()
         at_limit = [False] * len(positions)
-        for j, (lower, upper, q, qd, qdd, max_acceleration, max_jerk) in enumerate(zip(
-                self._lower.tolist(), self._upper.tolist(), current.position_rad.tolist(),
-                current.velocity_rad_s.tolist(), current.acceleration_rad_s2.tolist(),
-                self._max_acceleration.tolist(), self._max_jerk.tolist())):
+        q_now, qd_now, qdd_now = (current.position_rad.tolist(), current.velocity_rad_s.tolist(),
+                                  current.acceleration_rad_s2.tolist())
+        for j in [joint for joint, guard in enumerate(guarded) if guard]:
+            lower, upper, max_acceleration, max_jerk = self._joint_limits[j]
+            q, qd, qdd = q_now[j], qd_now[j], qdd_now[j]
             p = positions[j]
             p = p if p > lower else lower  # np.clip's order and ties
             p = p if p < upper else upper
@@ -315,9 +323,10 @@ class JointGenerator:
         frame = (self._commands, rule, tuple(at_limit), tuple(braking))
         return frame, np.array(positions), np.array(velocities)
 
-    def _clear_of_limits(self, position: np.ndarray) -> bool:
-        """Every joint further from both its limits than it could need to stop."""
-        return np.count_nonzero(np.abs(position - self._middle) < self._free_half_range) == position.size
+    def _clear_of_limits(self, position: np.ndarray) -> np.ndarray:
+        """Per joint: further from both its limits than it could need to stop, from any speed
+        and acceleration within its limits, so neither clamping nor braking can touch it."""
+        return np.abs(position - self._middle) < self._free_half_range
 
 
 def _plan(ruckig: Ruckig, inp: InputParameter, out: OutputParameter, cycle_s: float) -> None:
