@@ -45,28 +45,44 @@ class MocapFeed:
     def on_state(self, state: RobotState) -> ReceiverHands | None:
         """What the source sees of the object from now on; on the robot's clock also the
         frame at the state's time, published and returned (None when there is none)."""
+        frame = self.frame_for(state)
+        return None if frame is None else self.publish(frame)
+
+    def frame_for(self, state: RobotState) -> ReceiverHands | None:
+        """``on_state`` but for the sending: the frame is the caller's to :meth:`publish`.
+        A simulator hosting the person computes it before it sends the state and sends it
+        right behind, so the planner, which takes both, wakes once for the pair."""
         self._observation = observe_object(state, self._start)
-        return None if self._robot_clock is None else self.emit(self._robot_clock.time_of(state))
+        return None if self._robot_clock is None else self._frame_at(self._robot_clock.time_of(state))
 
     def emit(self, now_s: float) -> ReceiverHands | None:
         """Step the source to ``now_s`` and publish its frame, or count why there is none."""
+        frame = self._frame_at(now_s)
+        return None if frame is None else self.publish(frame)
+
+    def publish(self, frame: ReceiverHands) -> ReceiverHands:
+        """Send a frame of :meth:`frame_for`; the frame as stamped."""
+        return self._publish.put(frame)
+
+    def _frame_at(self, now_s: float) -> ReceiverHands | None:
+        """The source stepped to ``now_s``: its frame as a message, or None (counted why)."""
         frame = self.source.next_frame(now_s, scene=self._observation)
-        published = None
+        hands = None
         if frame is None or frame.stale:
             self._counters.add("stale_frames" if frame is not None else "no_frame")
         else:
             stance = self.source.stance()
-            published = self._publish.put(ReceiverHands(
+            hands = ReceiverHands(
                 left=frame.left.tolist(),
                 right=frame.right.tolist(),
                 object=None if frame.object is None else frame.object.tolist(),
                 phase=None if frame.phase is None else str(frame.phase),
                 height_m=frame.height_m if frame.height_m is not None else self._receiver_height_m,
                 stand=None if stance is None else [stance.standing_x_m, stance.lateral_y_m],
-            ))
+            )
         for name, value in self.source.counts().items():
             self._counters.set(name, value)
-        return published
+        return hands
 
     def close(self) -> None:
         self.source.close()

@@ -12,8 +12,8 @@ previous one and are ignored (``EpisodeGate``): acting on them would yank the
 new object.
 
 ``--with-mocap`` runs the mocap service in this process (``services.mocap.feed``): its
-synthetic person is stepped right after each state, on the simulated clock as in its own
-process, publishes ``mocap/receiver`` and ``stats/mocap`` as ever, and moves the receiver's
+synthetic person is stepped from each state, on the simulated clock as in its own
+process (its frame sent right behind the state), publishes ``mocap/receiver`` and ``stats/mocap`` as ever, and moves the receiver's
 hands here without crossing the bus. That saves the two deliveries a frame costs between
 the two processes (the state to the person, the hands back), which at a 1 kHz control rate
 is a large share of a 2-core machine (docs/topology.md). Its settings are the ``mocap``
@@ -153,11 +153,13 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
                         if (problem := trials.request(detail)) is not None:
                             node.report_invalid("trial_request", problem)
             state = simulator.step(period_s)
-            published = publish_state.put(state_message(state, sim_time_s=(tick + 1) * period_s))
+            robot_state, hands = state_message(state, sim_time_s=(tick + 1) * period_s), None
             if feed is not None:
                 mocap_counters.add("received")  # as its own process counts each state it takes
-                if (frame := feed.on_state(published)) is not None:
-                    move_receiver(frame)
+                hands = feed.frame_for(robot_state)  # sent right behind the state: one wake-up of the planner
+            publish_state.put(robot_state)
+            if hands is not None:
+                move_receiver(feed.publish(hands))
             if video is not None and tick % ticks_per_frame == 0:
                 video.capture(figure.segments())
             tick += 1
