@@ -28,6 +28,7 @@ from shared.kinematics.config import IkConfig
 from shared.kinematics.placo_model import PlacoBimanual
 from shared.kinematics.safety import back_off_to_clearance, command_bounds, intersect_bounds, scaled_into_bounds
 from shared.robot import arm_base_positions
+from shared.vectors import all_finite, any_true, vector_norm
 
 _APPROACH_AXIS = np.array([0.0, 0.0, 1.0])
 _FINGER_AXIS = np.array([0.0, 1.0, 0.0])  # the fingers close along the TCP's y axis
@@ -53,7 +54,7 @@ def _finite_vec(value: object, size: int) -> np.ndarray | None:
         arr = np.asarray(value, dtype=float).reshape(-1)
     except (TypeError, ValueError):
         return None
-    return arr if arr.shape == (size,) and np.all(np.isfinite(arr)) else None
+    return arr if arr.shape == (size,) and all_finite(arr) else None
 
 
 class BimanualIK:
@@ -201,16 +202,16 @@ class BimanualIK:
         if vec is None:
             return current, True
         offset = vec - base
-        dist = float(np.linalg.norm(offset))
+        dist = vector_norm(offset)
         if dist > self.config.max_target_distance_m:
             return base + offset * (self.config.max_target_distance_m / dist), True
         return vec, False
 
     def _update_approach(self, grip_vector: object) -> None:
         grip = _finite_vec(grip_vector, 3)
-        if grip is None or float(np.linalg.norm(grip)) < 1e-6:
+        if grip is None or vector_norm(grip) < 1e-6:
             return  # keep the previous approach directions
-        unit = grip / np.linalg.norm(grip)
+        unit = grip / vector_norm(grip)
         self._approach = (-unit, unit)
 
     def _start_point(self, q_meas: np.ndarray) -> np.ndarray:
@@ -262,10 +263,10 @@ class BimanualIK:
             q_solved = self.model.get_q()
         except RuntimeError:
             q_solved, status = q_hold, "solver_error"
-        if not np.all(np.isfinite(q_solved)):
+        if not all_finite(q_solved):
             q_solved, status = q_hold, "solver_error"
         q_out = scaled_into_bounds(q_hold, q_solved, lo, hi)
-        limited = clipped or bool(np.any(np.abs(q_out - q_solved) > _CHANGED_TOL_RAD))
+        limited = clipped or any_true(np.abs(q_out - q_solved) > _CHANGED_TOL_RAD)
         return self._finish(q_out, q_hold, tuple(targets), limited=limited, status=status)
 
     def _finish(
@@ -281,12 +282,12 @@ class BimanualIK:
         if self.config.self_collisions:
             margin = self.config.self_collision_margin_m
             q_safe, distance = back_off_to_clearance(q_hold, q_out, self.min_arm_distance_m, margin)
-            limited |= bool(np.any(q_safe != q_out))
+            limited |= any_true(q_safe != q_out)
             q_out = q_safe
         self._q_prev, self._prev_clearance_m = q_out.copy(), distance
         hands = self.tcp_positions(q_out)
         errors = [
-            float(np.linalg.norm(hand - target)) if target is not None else math.inf
+            vector_norm(hand - target) if target is not None else math.inf
             for hand, target in zip(hands, targets)
         ]
         tol = self.config.reach_tol_m

@@ -21,6 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from shared.contract import HandoverStart
 from shared.errors import ContractError
+from shared.vectors import all_finite
 
 if TYPE_CHECKING:
     from shared.mocap.figure import Stance
@@ -41,7 +42,7 @@ def as_position(value: ArrayLike, *, name: str) -> NDArray[np.float64]:
         array = np.array(value, dtype=np.float64).reshape(3)
     except (TypeError, ValueError):
         raise ContractError(f"{name} must be 3 numbers [m], got {value!r}") from None
-    if not np.all(np.isfinite(array)):
+    if not all_finite(array):
         raise ContractError(f"{name} must be finite [m], got {value!r}")
     array.setflags(write=False)
     return array

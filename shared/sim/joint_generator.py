@@ -49,6 +49,7 @@ from ruckig import InputParameter, OutputParameter, Result, Ruckig, RuckigError,
 from shared.errors import ConfigError, SolverError
 from shared.robot.franka_limits import FrankaLimits
 from shared.robot.limits import ARM_DOF
+from shared.vectors import all_true, any_true
 
 EXTRAPOLATION_PERIODS = 2.5
 """How long past the newest command's slot its extrapolation runs. The next is due after
@@ -186,11 +187,11 @@ class JointGenerator:
         self._history = [*self._history[-2:], (q, slot, now_s)]
         rates = [(b[0] - a[0]) / ((b[1] - a[1]) * period_s) for a, b in zip(self._history, self._history[1:])]
         velocity = rates[-1]
-        if np.all(np.abs(velocity) <= self._stream_velocity_cap):
+        if all_true(np.abs(velocity) <= self._stream_velocity_cap):
             self._stream_velocity = velocity
             acceleration = (rates[-1] - rates[0]) / period_s
-            steady = len(rates) == 2 and slot - self._history[0][1] == 2 and bool(
-                np.all(np.abs(acceleration) <= STREAM_ACCELERATION_SHARE * self._max_acceleration))
+            steady = len(rates) == 2 and slot - self._history[0][1] == 2 and all_true(
+                np.abs(acceleration) <= STREAM_ACCELERATION_SHARE * self._max_acceleration)
             self._stream_acceleration = acceleration if steady else self._at_rest
         else:
             self._stream_velocity = self._stream_acceleration = self._at_rest
@@ -229,7 +230,7 @@ class JointGenerator:
             if line is not None:
                 straight = _straight_line_limits(line, limits)
                 # only if the joints start within them: Ruckig cannot plan from beyond a limit
-                if np.all(np.abs(relative_velocity) <= straight[0]) and np.all(np.abs(relative_acceleration) <= straight[2]):
+                if all_true(np.abs(relative_velocity) <= straight[0]) and all_true(np.abs(relative_acceleration) <= straight[2]):
                     limits = straight
             # (lists: Ruckig's binding converts them ~15x faster than numpy arrays)
             inp.current_position, inp.current_velocity, inp.current_acceleration = (
@@ -378,7 +379,7 @@ def _common_direction(*vectors: np.ndarray) -> np.ndarray | None:
     rest off the target (a jump), or behind or ahead of it along the stream's own
     direction (a late command, a stop)."""
     stacked = np.column_stack(vectors)
-    if not np.any(np.abs(stacked) > MOVING_RAD):
+    if not any_true(np.abs(stacked) > MOVING_RAD):
         return None
     left, singular, _ = np.linalg.svd(stacked, full_matrices=False)
     if singular[1] > COLLINEAR * singular[0]:

@@ -29,6 +29,7 @@ from shared.sim.joint_generator import JointGenerator
 from shared.objects import HandoverObject, get_object
 from shared.sim.scene import RECEIVER_PARK_M, SIDES, Scene, build_scene
 from shared.sim.state import SimState
+from shared.vectors import all_finite, any_true, vector_norm
 
 DEFAULT_OBJECT = "dishes"
 # How far the TCP distance of a given q0 may differ from the object's grip width.
@@ -41,7 +42,7 @@ def _finite_vector(value: ArrayLike, size: int) -> np.ndarray | None:
         array = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
         return None
-    if array.shape != (size,) or not np.all(np.isfinite(array)):
+    if array.shape != (size,) or not all_finite(array):
         return None
     return array
 
@@ -222,7 +223,7 @@ class Simulator:
             self._generator.update()
             self._grasps.update(data, self._gripper_command_m, self._receiver_grasping)
             mujoco.mj_step(model, data)
-        held = bool(np.any(data.eq_active[index.robot_welds]) or np.any(data.eq_active[index.receiver_welds]))
+        held = any_true(data.eq_active[index.robot_welds]) or any_true(data.eq_active[index.receiver_welds])
         self._dropped = self._dropped or self._drops.dropped(data, held=held)
         return self.state()
 
@@ -266,7 +267,7 @@ class Simulator:
             object_held_by_robot=tuple(bool(v) for v in self._grasps.robot_holding(data)),
             object_held_by_receiver=tuple(bool(v) for v in self._grasps.receiver_holding(data)),
             object_dropped=self._dropped,
-            grip_width_m=float(np.linalg.norm(left - right)),
+            grip_width_m=vector_norm(left - right),
             rejected_commands=self._rejected_commands,
             clamped_commands=self._clamped_commands,
             rejected_receiver=self._rejected_receiver,

@@ -13,6 +13,7 @@ from shared.errors import ConfigError
 from shared.contract import HandoverStart, HandsPlan, Message, ReceiverHands, RobotState
 from shared.planning import Planner, PlannerInput, PlanningConfig, handover_limits
 from shared.stages.base import Stage
+from shared.vectors import all_finite
 
 
 @dataclass(frozen=True)
@@ -107,7 +108,7 @@ class PlanningStage(Stage):
                 giver_height_m=self._giver_height_m,
             )
         )
-        if not (np.all(np.isfinite(output.left)) and np.all(np.isfinite(output.right))):
+        if not (all_finite(output.left) and all_finite(output.right)):
             self.count("no_prediction")
             return None
         if not self._active:
