@@ -6,7 +6,9 @@ hand-written msgspec struct that checks types only (no finiteness, no fixed leng
 on the same RobotState bytes. Construction (what every publisher pays per message, the
 simulator at the control rate): a ``RobotState`` from lists of floats and its two nested
 records, checked in C (``shared.contract.record.construction_check``) and by the field-by-field
-checks it falls back to, the same values both ways.
+checks it falls back to, the same values both ways. Encoding (what every publisher pays after
+that): ``encode``, which packs the wire map in C (``shared.contract.record.encoding_view``),
+beside ``msgpack.packb`` of ``to_wire``, the same bytes.
 Writes bench/results/messages.json.
 """
 
@@ -16,6 +18,7 @@ from __future__ import annotations
 import json
 import time
 
+import msgpack
 import msgspec
 
 import numpy as np
@@ -77,6 +80,11 @@ def _construct_field_by_field(values: dict[str, object]) -> RobotState:
     return state
 
 
+def _encode_through_to_wire(message: RobotState) -> bytes:
+    """The bytes the way ``encode`` made them before it packed in C."""
+    return msgpack.packb(message.to_wire(), use_bin_type=True)
+
+
 def main() -> None:
     message = RobotState(
         q=[0.1] * 14, hands=HandPair(left=[0.4, 0.2, 1.0], right=[0.4, -0.2, 1.0]), gripper=[0.0, 0.0],
@@ -94,12 +102,16 @@ def main() -> None:
     assert _construct(values) == _construct_field_by_field(values) == message
     construct_us = _time_per_call_us(_construct, values)
     construct_reference_us = _time_per_call_us(_construct_field_by_field, values)
+    assert encode(message) == _encode_through_to_wire(message)
+    encode_us = _time_per_call_us(encode, message)
+    encode_reference_us = _time_per_call_us(_encode_through_to_wire, message)
     results = {
         "message": "RobotState", "bytes": len(data), "repeats": REPEATS,
         "decode_us": {"contract_typed_validated": ours_us, "contract_field_by_field": reference_us,
                       "msgspec_struct_types_only": msgspec_us},
         "ratio_contract_over_msgspec_p50": round(ours_us["p50"] / msgspec_us["p50"], 1),
         "construct_us": {"checked_in_c": construct_us, "field_by_field": construct_reference_us},
+        "encode_us": {"in_c": encode_us, "to_wire_and_packb": encode_reference_us},
     }
     write_results("messages", results)
     print(json.dumps(results, indent=2))

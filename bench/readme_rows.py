@@ -285,7 +285,10 @@ def messages() -> str:
             f"msgspec path, its decoder built once per type), {us(decode['contract_field_by_field'])} field by field, "
             f"{us(decode['msgspec_struct_types_only'])} as an unvalidated msgspec struct; target 5 µs. Building one "
             f"(what every publisher pays per message): {us(construct['checked_in_c'])} checked in C (the same "
-            f"struct), {us(construct['field_by_field'])} field by field; load average {_load_at_write(data)} "
+            f"struct), {us(construct['field_by_field'])} field by field"
+            + ("" if "encode_us" not in data else f"; encoding one {us(data['encode_us']['in_c'])} packed in C, "
+               f"{us(data['encode_us']['to_wire_and_packb'])} through `to_wire` and msgpack, the same bytes")
+            + f"; load average {_load_at_write(data)} "
             f"| `bench/bench_messages.py` |")
 
 
