@@ -286,8 +286,11 @@ class StageTimes(FieldSpec):
     def check(self, name: str, value: Any) -> tuple[tuple[str, float, float], ...]:
         try:  # the same checks in C at a tenth of the cost: every stage checks the trace it extends
             return _checked_in_c(self)(value)
-        except (msgspec.ValidationError, TypeError):
-            pass  # refused, or not plain lists and numbers: the rows below accept it after all or name what is wrong
+        except (msgspec.ValidationError, TypeError):  # refused, or not plain lists and numbers:
+            return self.check_rows(name, value)  # accepted after all, or what is wrong named
+
+    def check_rows(self, name: str, value: Any) -> tuple[tuple[str, float, float], ...]:
+        """The reference checks, row by row in Python (what ``check`` runs in C first)."""
         if not isinstance(value, (list, tuple)) or len(value) > MAX_TRACE_STAGES:
             raise ContractError(f"field '{name}': expected at most {MAX_TRACE_STAGES} [stage, received_s, published_s] rows")
         rows = []

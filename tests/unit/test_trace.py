@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import math
+import re
 
 import msgpack
+import numpy as np
 import pytest
 
 from shared.contract import GripPlan, RobotCommand, decode, encode
+from shared.contract.fields import StageTimes
 from shared.contract.trace import stage_latencies
 from shared.contract.typed import decode_typed
 from shared.errors import ContractError
@@ -54,3 +57,21 @@ def test_stage_latencies_split_the_time_since_the_frame_by_stage() -> None:
     assert stages["grip"]["stage_ms"]["p99"] == pytest.approx(0.2)
     assert stages["ik"]["since_origin_ms"]["p50"] == pytest.approx(4.5)
     assert stage_latencies([]) == {}
+
+
+@pytest.mark.parametrize("trace", [
+    (("hsmm", 1.5, 1.75),), [["grip", 2, 3]], [("ik", np.float64(1.0), 2.0)], (), [("a" * 32, 0.0, 1e12)],
+    [("a" * 33, 1.0, 2.0)], [("ik", math.nan, 2.0)], [("ik", True, 2.0)], [(1, 2.0, 3.0)], [("ik", 1.0)],
+    [("ik", -1.0, 2.0)], [("ik", 1.0, 2e12)], [("a", 1.0, 2.0)] * 17, "abc", None, [["ik", "1.0", 2.0]],
+], ids=repr)
+def test_a_trace_is_checked_in_c_as_the_reference_rows_check_it(trace):
+    """StageTimes checks in C first; it accepts exactly what the row-by-row checks accept,
+    with the same canonical rows, and what it refuses they refuse with the field named."""
+    spec = StageTimes()
+    try:
+        expected = spec.check_rows("trace", trace)
+    except ContractError as error:
+        with pytest.raises(ContractError, match=re.escape(str(error))):
+            spec.check("trace", trace)
+    else:
+        assert spec.check("trace", trace) == expected
