@@ -13,10 +13,11 @@ new object.
 
 ``--with-mocap`` runs the mocap service in this process (``services.mocap.feed``): its
 synthetic person is stepped from each state, on the simulated clock as in its own
-process (its frame sent right behind the state), publishes ``mocap/receiver`` and ``stats/mocap`` as ever, and moves the receiver's
-hands here without crossing the bus. That saves the two deliveries a frame costs between
-the two processes (the state to the person, the hands back), which at a 1 kHz control rate
-is a large share of a 2-core machine (docs/topology.md). Its settings are the ``mocap``
+process (its frame sent right behind the state), publishes ``mocap/receiver`` and
+``stats/mocap`` as ever, and moves the receiver's hands here without crossing the bus.
+That saves the two deliveries a frame costs between the two processes (the state to the
+person, the hands back), which at a 1 kHz control rate is a large share of a 2-core
+machine (docs/topology.md). Its settings are the ``mocap``
 section's (``--set mocap.seed=3``); a wall-clock source (OptiTrack) keeps its own process.
 """
 

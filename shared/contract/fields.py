@@ -286,8 +286,8 @@ class StageTimes(FieldSpec):
     def check(self, name: str, value: Any) -> tuple[tuple[str, float, float], ...]:
         try:  # the same checks in C at a tenth of the cost: every stage checks the trace it extends
             return _checked_in_c(self)(value)
-        except (msgspec.ValidationError, TypeError):  # refused, or not plain lists and numbers:
-            return self.check_rows(name, value)  # accepted after all, or what is wrong named
+        except (msgspec.ValidationError, TypeError):  # refused, or not plain lists and numbers: the rows
+            return self.check_rows(name, value)  # below accept it after all, or name what is wrong
 
     def check_rows(self, name: str, value: Any) -> tuple[tuple[str, float, float], ...]:
         """The reference checks, row by row in Python (what ``check`` runs in C first)."""

@@ -147,10 +147,10 @@ class JointGenerator:
             self._max_velocity.tolist(), self._max_acceleration.tolist(), self._max_jerk.tolist())]
         ) + self._max_velocity * cycle_s
         self._middle = 0.5 * (self._lower + self._upper)
+        self._free_half_range = 0.5 * (self._upper - self._lower) - stop_room
         # per joint as plain floats, for the limit guard: (lower, upper, max acceleration, max jerk)
         self._joint_limits = list(zip(self._lower.tolist(), self._upper.tolist(),
                                       self._max_acceleration.tolist(), self._max_jerk.tolist()))
-        self._free_half_range = 0.5 * (self._upper - self._lower) - stop_room
 
     @property
     def time_s(self) -> float:
@@ -230,7 +230,8 @@ class JointGenerator:
             if line is not None:
                 straight = _straight_line_limits(line, limits)
                 # only if the joints start within them: Ruckig cannot plan from beyond a limit
-                if all_true(np.abs(relative_velocity) <= straight[0]) and all_true(np.abs(relative_acceleration) <= straight[2]):
+                if (all_true(np.abs(relative_velocity) <= straight[0])
+                        and all_true(np.abs(relative_acceleration) <= straight[2])):
                     limits = straight
             # (lists: Ruckig's binding converts them ~15x faster than numpy arrays)
             inp.current_position, inp.current_velocity, inp.current_acceleration = (
@@ -276,7 +277,7 @@ class JointGenerator:
         else:
             position, velocity = self._command, self._at_rest
         clear = self._clear_of_limits(position) & self._clear_of_limits(self._sample.position_rad)
-        if not self._any_braking and np.count_nonzero(clear) == clear.size:
+        if not self._any_braking and all_true(clear):
             return (self._commands, rule, self._no_joints, self._no_joints), position, velocity  # the usual case
         return self._guarded_at_limits(rule, position, velocity, guarded=(~clear | self._braking).tolist())
 
