@@ -23,6 +23,7 @@ router:
 
 control:
   rate_hz: 120.0         # mocap frames, plans, IK commands and sim state per second (OptiTrack's rate)
+  catch_up_s: 0.02       # a sim or mocap source held up this long still runs every tick (late_ticks); longer skips (overruns)
 
 robot:                   # the bimanual mount; IK and simulator build the same model from it
   base_height_m: 1.45    # arms hang from a shoulder bar at this height

@@ -69,12 +69,21 @@ def _answer_provenance(node: Node, service: str, tree: dict[str, Any]) -> None:
 
 
 class Ticker:
-    """Fixed-rate ticks on the monotonic clock; a late tick re-anchors instead of bunching up."""
+    """Fixed-rate ticks on the monotonic clock.
 
-    def __init__(self, period_s: float) -> None:
+    A tick due up to ``catch_up_s`` ago runs at once, so a loop held up for a moment (a
+    busy core) catches up with the clock and skips nothing, as a mocap system still sends
+    every frame when its host is busy. Further behind, the schedule re-anchors to now
+    instead of bunching up further: the ticks in between are skipped and ``advance``
+    says so. ``catch_up_s`` below one period is one period.
+    """
+
+    def __init__(self, period_s: float, catch_up_s: float = 0.0) -> None:
         self.period_s = period_s
+        self.catch_up_s = max(period_s, catch_up_s)
         self.next_s = self.started_s = time.monotonic()
         self.ticks = 0
+        self.behind = False  # the next tick is more than a period overdue: it runs at once, catching up
 
     @property
     def real_time_factor(self) -> float:
@@ -85,12 +94,15 @@ class Ticker:
         return 1.0 if elapsed_s <= 0 else self.ticks * self.period_s / elapsed_s
 
     def advance(self) -> bool:
-        """Schedule the next tick; True when this one ran more than a period late."""
+        """Schedule the next tick; True when the schedule re-anchored (ticks skipped)."""
         self.ticks += 1
         self.next_s += self.period_s
-        if time.monotonic() - self.next_s > self.period_s:
-            self.next_s = time.monotonic()
+        overdue_s = time.monotonic() - self.next_s
+        if overdue_s > self.catch_up_s:
+            self.next_s += overdue_s
+            self.behind = False
             return True
+        self.behind = overdue_s > self.period_s
         return False
 
 
@@ -99,10 +111,15 @@ class ControlConfig:
     """The control loop's rate, shared by mocap, planning, IK and the simulator."""
 
     rate_hz: float = 120.0
+    catch_up_s: float = 0.02
+    """How far behind the wall clock a source of ticks (the simulator, a mocap replay or
+    synthetic receiver) may fall and still run every tick: ``Ticker.catch_up_s``."""
 
     def __post_init__(self) -> None:
         if not 1.0 <= self.rate_hz <= 1000.0:
             raise ConfigError(f"control.rate_hz={self.rate_hz} must be within [1, 1000]")
+        if not 0.0 <= self.catch_up_s <= 1.0:
+            raise ConfigError(f"control.catch_up_s={self.catch_up_s} must be within [0, 1] s")
 
     @property
     def period_s(self) -> float:

@@ -68,14 +68,14 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
     from shared.runtime import ControlConfig, Ticker, service_node
 
     config = _config(tree, args)
-    period_s = section(tree, "control", ControlConfig).period_s
+    control = section(tree, "control", ControlConfig)
     source = build_source(config)
     gate = EpisodeGate()
     with service_node("mocap", tree) as node:
         node.subscribe(RobotState)
         node.subscribe(HandoverStart)
         feed = MocapFeed(source, config, publish=node.publisher(ReceiverHands), counters=node.counters)
-        ticker = Ticker(period_s)
+        ticker = Ticker(control.period_s, catch_up_s=control.catch_up_s)
         try:
             while not node.stop.is_set():
                 # on the robot's clock the inputs never end early: each state is the next tick
@@ -90,6 +90,8 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
                     feed.emit(time.monotonic())
                     if ticker.advance():
                         node.counters.add("overruns")
+                    elif ticker.behind:
+                        node.counters.add("late_ticks")
         finally:
             feed.close()
     return 0

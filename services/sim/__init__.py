@@ -83,7 +83,8 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
 
     hosted_mocap = _hosted_mocap(tree) if args.with_mocap else None
     mount = dataclasses.replace(section(tree, "robot", MountConfig), collision="mesh")
-    period_s = section(tree, "control", ControlConfig).period_s
+    control = section(tree, "control", ControlConfig)
+    period_s = control.period_s
     simulator = Simulator(dataclasses.replace(section(tree, "sim", SimConfig), mount=mount, command_period_s=period_s),
                           rest_posture_rad=configured_rest_posture(tree))
     episode = section(tree, "episode", EpisodeConfig)
@@ -142,7 +143,7 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
         gate = EpisodeGate()
         index = 0
         monitor = start(index)
-        ticker = Ticker(period_s)
+        ticker = Ticker(period_s, catch_up_s=control.catch_up_s)
         while not node.stop.is_set():
             for message in gate.screen(node.messages(until_s=ticker.next_s), node.counters):
                 match message:
@@ -174,6 +175,8 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
                 monitor = start(index)
             if ticker.advance():
                 node.counters.add("overruns")
+            elif ticker.behind:
+                node.counters.add("late_ticks")
             if tick % ticks_per_second == 0:  # simulated over wall-clock time, in thousandths
                 node.counters.set("real_time_permille", round(1000 * ticker.real_time_factor))
     if feed is not None:
