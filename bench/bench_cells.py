@@ -1,13 +1,15 @@
 """Scale on one machine: N full cells (each mocap, hsmm, grip, ik and its own sim) on one
 router at 120 Hz; p99 mocap -> robot/command and every loss for N = 1, 2, 4, 8, the
-transport floor beside them, the CPU each kind of process took, and py-spy CPU profiles of
+transport floor measured alone on the same router just before them (the goal, 4 cells
+within 8 ms, is absolute; beside them its five processes would load the cores the cells
+share; ``--floor-beside`` puts it there), the CPU each kind of process took, and py-spy CPU profiles of
 some of cell0's services (``--profile``: by default its simulator, each cell's largest
 consumer, and its ik, or the chain that runs it). Each N runs in each layout, one after the
 other: hsmm, grip and ik as three processes per cell, in one (``services.chain``), and in one
 with the synthetic person in the simulator's process (``sim --with-mocap``).
 Writes bench/results/cells.json.
 Usage: python bench/bench_cells.py [--duration 10] [--cells 1 2 4 8] [--mode peer] [--profile sim ik]
-       [--stage-processes one-per-stage chain chain+mocap-in-sim]
+       [--stage-processes one-per-stage chain chain+mocap-in-sim] [--floor-beside]
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ import argparse
 import json
 from collections import defaultdict
 
-from cellrun import run
+from cellrun import FLOOR_APART, FLOOR_BESIDE, run
 
 from services.cli.demo.cell import CellError
 from common import write_results
@@ -44,6 +46,7 @@ def main() -> None:
     parser.add_argument("--stage-processes", nargs="+", default=list(LAYOUTS), choices=list(LAYOUTS),
                         help="hsmm, grip and ik as a process each, in one (services.chain), in one with the "
                              "person in the simulator (sim --with-mocap), or each in turn")
+    parser.add_argument("--floor-beside", action="store_true", help="the floor beside the cells, not alone before them")
     args = parser.parse_args()
     rows: list[dict[str, object]] = []
     results = {"rate_hz": args.rate, "mode": args.mode, "duration_s": args.duration, "rows": rows}
@@ -51,7 +54,7 @@ def main() -> None:
         try:
             case = run(cells=n, rate_hz=args.rate, duration_s=args.duration, mode=args.mode,
                        startup_s=60.0 + 30.0 * n, profile=args.profile, chain=LAYOUTS[layout][0],
-                       mocap_in_sim=LAYOUTS[layout][1])
+                       mocap_in_sim=LAYOUTS[layout][1], floor=FLOOR_BESIDE if args.floor_beside else FLOOR_APART)
         except CellError as error:  # the machine could not even start N cells: that is the answer for N
             rows.append({"cells": n, "stage_processes": layout, "failed": str(error).splitlines()[0]})
             write_results("cells", results)
@@ -60,7 +63,7 @@ def main() -> None:
         rows.append({
             "cells": n, "stage_processes": layout, "load_average_during": case["load_average_during"],
             "steal_percent_during": case["steal_percent_during"],
-            "end_to_end_ms": case["end_to_end_ms"], "floor_ms": case["floor_ms"],
+            "end_to_end_ms": case["end_to_end_ms"], "floor_ms": case["floor_ms"], "floor_run": case["floor_run"],
             "frames_seen": sum(c["frames_seen"] for c in cells), "frames_expected": n * int(args.rate * args.duration),
             "frames_without_command": sum(c["frames_without_command"] for c in cells),
             "drops_total": {k: sum(c["drops"][k] for c in cells) for k in next(iter(cells))["drops"]},

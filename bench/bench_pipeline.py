@@ -1,6 +1,9 @@
 """End to end, mocap frame -> robot/command, every service a process and the sim running,
 with the transport floor (a source and four trivial relays, same router and Zenoh mode)
-measured beside it in the same run; at 120 Hz and 1 kHz, peer (default) and client mode;
+measured in the same run: beside the cell at 120 Hz, where the target is a ratio to it; alone
+on the same router just before the cell above 120 Hz, where the target is absolute and the
+floor's five processes beside it would take about 40 % of a core from the cell they measure
+(``--floor-beside`` keeps it beside at every rate); at 120 Hz and 1 kHz, peer (default) and client mode;
 each once with hsmm, grip and ik as three processes, once in one (``services.chain``,
 ``cellrun.run(chain=True)``) and once in one with the synthetic person in the simulator's
 process as well (``sim --with-mocap``, ``cellrun.run(chain=True, mocap_in_sim=True)``), one
@@ -14,6 +17,7 @@ became a command but those a handover start made moot by design (cellrun.BOUNDAR
 and p99 <= one frame period. Writes bench/results/pipeline.json.
 Usage: python bench/bench_pipeline.py [--duration 10] [--fast-duration 60] [--rates 120 1000]
        [--modes peer client] [--profile ik ...] [--no-mesh] [--no-chain] [--no-mocap-in-sim]
+       [--no-floor | --floor-beside]
 """
 
 from __future__ import annotations
@@ -21,7 +25,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from cellrun import run
+from cellrun import FLOOR_APART, FLOOR_BESIDE, run
 from common import RESULTS_DIR, write_results
 
 SLOW_P99_MS, SLOW_FLOOR_RATIO = 4.0, 1.5
@@ -53,7 +57,10 @@ def main() -> None:
     parser.add_argument("--fast-duration", type=float, default=60.0, help="measured seconds above 120 Hz")
     parser.add_argument("--rates", type=float, nargs="+", default=[120.0, 1000.0])
     parser.add_argument("--modes", nargs="+", default=["peer", "client"], choices=["client", "peer"])
-    parser.add_argument("--no-floor", action="store_true", help="the pipeline alone (no relay chain beside it)")
+    floors = parser.add_mutually_exclusive_group()
+    floors.add_argument("--no-floor", action="store_true", help="the pipeline alone (no relay chain at all)")
+    floors.add_argument("--floor-beside", action="store_true",
+                        help="the floor beside the cell at every rate (by default alone before it above 120 Hz)")
     parser.add_argument("--profile", nargs="*", default=[], help="cell0's services to sample with py-spy over the fast cases")
     parser.add_argument("--no-mesh", action="store_true",
                         help="leave out the lab topology (two linked routers, the cell split over them; 120 Hz only)")
@@ -73,7 +80,8 @@ def main() -> None:
     for rate, mode, mesh, chain, mocap_in_sim in plan:
         fast = rate > 120
         case = run(cells=1, rate_hz=rate, duration_s=args.fast_duration if fast else args.duration, mode=mode,
-                   floor=not args.no_floor, profile=args.profile if fast else (), mesh=mesh, chain=chain,
+                   floor=None if args.no_floor else FLOOR_BESIDE if args.floor_beside or not fast else FLOOR_APART,
+                   profile=args.profile if fast else (), mesh=mesh, chain=chain,
                    mocap_in_sim=mocap_in_sim)
         case["verdict"] = verdict(case)
         print(json.dumps({k: case[k] for k in ("rate_hz", "mode", "topology", "stage_processes", "mocap_process",

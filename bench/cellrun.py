@@ -1,17 +1,17 @@
-"""Run whole cells (mocap, hsmm, grip, ik, sim as processes) beside the transport floor.
+"""Run whole cells (mocap, hsmm, grip, ik, sim as processes) and the transport floor.
 
 Shared by ``bench_pipeline.py`` and ``bench_cells.py``. Latency is measured as an
 outside tool sees it: the arrival of each ``robot/command`` at this process minus its
 ``origin`` (the mocap frame's stamp); the floor is a source and four trivial relays on
 the same router in the same Zenoh mode (``relay_chain.py``), timed the same way, in the
-same run.
+same run: beside the cells, or alone on the routers just before them.
 
 Loss is proved two ways. End to end: every ``mocap/receiver`` frame stamped inside the
 measured window is looked up among the commands' ``origin``s (a frame with no command
 was lost somewhere), and the frames seen are compared with ``rate x duration`` (a
 shortfall is ticks the source skipped). Per stage: each service's ``stats/*`` counters
 are differenced between the window's start and end, and every counter that means an
-input was lost or a tick ran late is summed (``DROP_COUNTERS``); the counters that mean
+input was lost or a tick was skipped is summed (``DROP_COUNTERS``); the counters that mean
 "nothing to do by design at a handover boundary" are reported apart (``BOUNDARY_COUNTERS``).
 Each process's CPU time over the window says where the cores went; ``profile`` samples
 some of cell0's services with py-spy for the whole window, while they hold the GIL (where
@@ -46,6 +46,7 @@ from pathlib import Path
 
 import msgpack
 import numpy as np
+import zenoh
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -65,12 +66,20 @@ ROBOT_HOST = ("grip", "ik", "sim")
 FLOOR_ON_ROBOT_HOST = (1, 2, 3)
 """With ``mesh``: the relays behind the second router, so the floor crosses like the pipeline."""
 RELAYS = 4
+FLOOR_PREFIX = "bench/floor"
+FLOOR_BESIDE, FLOOR_APART = "beside", "apart"
+"""Where ``run`` measures the floor: beside the cells, or alone before them on the same routers."""
 WARMUP_S = 3.0
 SETTLE_S = 0.5  # commands of the window's last frames still arrive after it
 MODES = {"client": "zenoh/service.json5", "peer": "zenoh/service-peer.json5"}
+FRAMES_QUEUED = 1 << 18
+"""Frames the observer's channel holds between drains: minutes of 1 kHz, so it never fills
+(a full channel would hold up the observer's Zenoh)."""
 DROP_COUNTERS = ("dropped_stale", "dropped_invalid", "overruns", "held_stale_state", "stale_frames", "no_frame",
                  "no_prediction")
-"""An input thrown away (stale, invalid, inbox full), a tick run late (a frame skipped), or no output for a frame."""
+"""An input thrown away (stale, invalid, inbox full), a tick skipped (a source too far behind the
+clock to catch up), or no output for a frame. A tick run late to catch up (``late_ticks``) loses
+nothing: it is reported apart."""
 BOUNDARY_COUNTERS = ("waiting_for_state", "from_previous_handover")
 """By design at a handover start: inputs of the previous handover, and frames before the new one's first state."""
 CLOCK_TICKS = os.sysconf("SC_CLK_TCK")
@@ -112,17 +121,26 @@ class _CellSeen:
 
 
 class Observer:
-    """One client session watching every cell's frames, commands and stats, and the floor's end."""
+    """One session watching every cell's frames, commands and stats, and the floor's end, in
+    the cells' Zenoh mode: in peer mode the stages send to it directly, as to each other, and
+    the router forwards nothing of the measured traffic.
 
-    def __init__(self, endpoint: str, floor_key: str) -> None:
-        self.session = open_client_session(BusConfig(connect=(endpoint,)))
+    Frames wait in a Zenoh channel until :meth:`drain_frames`, not a Python callback each: a
+    frame's stamp does not depend on when it is read (a command's arrival does, so commands
+    keep their callback), and at 1 kHz a callback per frame took a few % of a core from the
+    cells measured."""
+
+    def __init__(self, endpoint: str, floor_key: str, zenoh_config: str = MODES["client"]) -> None:
+        self.session = open_client_session(BusConfig(connect=(endpoint,), zenoh_config=zenoh_config))
         self.cells: dict[str, _CellSeen] = {}
         self.floor_s: list[float] = []
         self.recording = False
         self.closed = False  # callbacks still in flight while closing return at once
         self._lock = threading.Lock()
+        self._frames = self.session.declare_subscriber("handover/*/mocap/receiver",
+                                                       zenoh.handlers.FifoChannel(FRAMES_QUEUED))
         self._subscribers = [
-            self.session.declare_subscriber("handover/*/mocap/receiver", self._on_frame),
+            self._frames,
             self.session.declare_subscriber("handover/*/robot/command", self._on_command),
             self.session.declare_subscriber("handover/*/stats/*", self._on_stats),
             self.session.declare_subscriber(f"handover/*/{HandoverEnd.TOPIC}", self._on_handover_end),
@@ -132,9 +150,10 @@ class Observer:
     def _cell(self, key: str) -> _CellSeen:
         return self.cells.setdefault(key.split("/")[1], _CellSeen())
 
-    def _on_frame(self, sample) -> None:  # type: ignore[no-untyped-def]
-        if self.recording and not self.closed:
-            stamp = msgpack.unpackb(bytes(sample.payload))["stamp"]  # only the stamp: cheap at 1 kHz
+    def drain_frames(self) -> None:
+        """Take the stamps of the frames queued since the last drain (only the stamp: cheap)."""
+        while (sample := self._frames.try_recv()) is not None:
+            stamp = msgpack.unpackb(bytes(sample.payload))["stamp"]
             with self._lock:
                 self._cell(str(sample.key_expr)).frame_stamps.append(stamp)
 
@@ -176,17 +195,43 @@ class Observer:
         self.session.close()
 
 
-def _start_floor(endpoint: str, mode: str, prefix: str, rate_hz: float,
-                 robot_host: str | None = None) -> list[subprocess.Popen]:
+def _start_floor(endpoint: str, mode: str, rate_hz: float, robot_host: str | None = None) -> list[subprocess.Popen]:
     """The relays and their source on ``endpoint``; with ``robot_host`` (the second router of
     ``mesh``) the relays of ``FLOOR_ON_ROBOT_HOST`` on that one."""
     script = str(ROOT / "bench" / "relay_chain.py")
     at = lambda i: robot_host if robot_host is not None and i in FLOOR_ON_ROBOT_HOST else endpoint  # noqa: E731
     env = _floor_env()
-    relays = [subprocess.Popen([sys.executable, script, at(i), mode, prefix, "relay", str(i)], env=env)
+    relays = [subprocess.Popen([sys.executable, script, at(i), mode, FLOOR_PREFIX, "relay", str(i)], env=env)
               for i in range(RELAYS)]
     time.sleep(1.0)  # relays subscribed before the source starts
-    return relays + [subprocess.Popen([sys.executable, script, endpoint, mode, prefix, "source", str(rate_hz)], env=env)]
+    return relays + [subprocess.Popen([sys.executable, script, endpoint, mode, FLOOR_PREFIX, "source", str(rate_hz)],
+                                      env=env)]
+
+
+def _stop_floor(relays: list[subprocess.Popen]) -> None:
+    for process in relays:
+        process.terminate()
+    for process in relays:
+        try:
+            process.wait(timeout=10)
+        except subprocess.TimeoutExpired:  # a relay starved by a saturated machine: it must not outlive the run
+            process.kill()
+            process.wait()
+
+
+def _measure_floor_alone(observer: Observer, endpoint: str, mode: str, rate_hz: float, robot_host: str | None,
+                         duration_s: float) -> None:
+    """The floor on the routers with no cell running, timed into ``observer.floor_s``: at
+    an absolute target (1 kHz, several cells) its processes would otherwise take cores
+    from the cells it is a measure for (at 1 kHz, about 40 % of one of the two)."""
+    relays = _start_floor(endpoint, mode, rate_hz, robot_host)
+    try:
+        time.sleep(WARMUP_S)
+        observer.recording = True
+        time.sleep(duration_s)
+        observer.recording = False
+    finally:
+        _stop_floor(relays)
 
 
 def _floor_env() -> dict[str, str]:
@@ -240,6 +285,7 @@ def _accounting(seen: _CellSeen, window: tuple[float, float], rate_hz: float, du
         "latency_ms": percentiles_ms([arrival - c.origin for arrival, c in in_window]),
         "drops": {name: sum(c.get(name, 0) for c in counters.values()) for name in DROP_COUNTERS},
         "boundary": {name: sum(c.get(name, 0) for c in counters.values()) for name in BOUNDARY_COUNTERS},
+        "late_ticks": sum(c.get("late_ticks", 0) for c in counters.values()),
         "counters": counters,
         "per_stage": stage_latencies(c for _, c in in_window),
     }
@@ -280,13 +326,17 @@ def _process_of(service: str, chain: bool, mocap_in_sim: bool) -> str:
 
 
 def run(*, cells: int, rate_hz: float, duration_s: float, mode: str, startup_s: float = 90.0,
-        floor: bool = True, profile: Sequence[str] = (), mesh: bool = False, chain: bool = False,
+        floor: str | None = FLOOR_BESIDE, profile: Sequence[str] = (), mesh: bool = False, chain: bool = False,
         mocap_in_sim: bool = False) -> dict[str, object]:
     """Start ``cells`` full pipelines on one router (``mesh``: one cell split over two linked
     routers; ``chain``: each cell's stages in one process; ``mocap_in_sim``: each cell's
     synthetic person in its simulator's process, ``sim --with-mocap``), measure for
-    ``duration_s`` after warm-up. Raises ``CellError`` when a service does not come up
-    within ``startup_s``."""
+    ``duration_s`` after warm-up. ``floor``: the transport floor beside the cells
+    (``FLOOR_BESIDE``), alone on the same routers for ``duration_s`` before the cells start
+    (``FLOOR_APART``), or not at all (None). Raises ``CellError`` when a service does not
+    come up within ``startup_s``."""
+    if floor not in (FLOOR_BESIDE, FLOOR_APART, None):
+        raise ValueError(f"floor={floor!r}: {FLOOR_BESIDE!r}, {FLOOR_APART!r} or None")
     if mesh and cells != 1:
         raise ValueError("the mesh topology runs one cell")
     if mesh and (chain or mocap_in_sim):
@@ -310,7 +360,10 @@ def run(*, cells: int, rate_hz: float, duration_s: float, mode: str, startup_s: 
                                 extra_args=overrides) for i in range(1, cells)]
             pipelines += others
             running += others
-            observer = Observer(first.endpoint, "bench/floor/4")
+            observer = Observer(first.endpoint, f"{FLOOR_PREFIX}/{RELAYS}", MODES[mode])
+            floor_at = (first.endpoint, mode, rate_hz, None if robot_host is None else robot_host.endpoint)
+            if floor == FLOOR_APART:
+                _measure_floor_alone(observer, *floor_at, duration_s=duration_s)
             for cell in pipelines:
                 for name in own_process:
                     if not (chain and name in CHAINED):
@@ -324,9 +377,8 @@ def run(*, cells: int, rate_hz: float, duration_s: float, mode: str, startup_s: 
             for cell in pipelines:
                 cell.wait_until_alive(observer.session, ["sim"] + (["mocap"] if mocap_in_sim else []),
                                       timeout_s=startup_s)
-            if floor:
-                relays = _start_floor(first.endpoint, mode, "bench/floor", rate_hz,
-                                      None if robot_host is None else robot_host.endpoint)
+            if floor == FLOOR_BESIDE:
+                relays = _start_floor(*floor_at)
             time.sleep(WARMUP_S)
             processes = {f"{cell.cell}/{name}": p for cell in running for name, p in cell.processes.items()
                          if cell is not robot_host or name != "router"}
@@ -348,6 +400,7 @@ def run(*, cells: int, rate_hz: float, duration_s: float, mode: str, startup_s: 
                 while time.monotonic() - started < duration_s:
                     for cell in running:
                         cell.check_alive()
+                    observer.drain_frames()
                     time.sleep(0.25)
                     if len(load_during) < (time.monotonic() - started) // 5:
                         load_during.append(round(os.getloadavg()[0], 2))
@@ -357,6 +410,7 @@ def run(*, cells: int, rate_hz: float, duration_s: float, mode: str, startup_s: 
                 steal = steal_percent(ticks_before, machine_ticks())
                 time.sleep(SETTLE_S)
                 observer.recording = False
+                observer.drain_frames()
             time.sleep(1.2)  # the last stats
             stats_after = observer.stats_snapshot()
             profiled = {}
@@ -364,14 +418,7 @@ def run(*, cells: int, rate_hz: float, duration_s: float, mode: str, startup_s: 
                 profiler.wait(timeout=60)
                 profiled[name] = summarise_profile((Path(tmp) / f"{name}.profile").read_text(errors="replace"))
         finally:
-            for process in relays:
-                process.terminate()
-            for process in relays:
-                try:
-                    process.wait(timeout=10)
-                except subprocess.TimeoutExpired:  # a relay starved by a saturated machine: it must not outlive the run
-                    process.kill()
-                    process.wait()
+            _stop_floor(relays)
             for profiler in profilers.values():
                 if profiler.poll() is None:
                     profiler.kill()
@@ -395,6 +442,7 @@ def run(*, cells: int, rate_hz: float, duration_s: float, mode: str, startup_s: 
         "load_average_during": load_during,
         "steal_percent_during": steal,
         "end_to_end_ms": end_to_end, "floor_ms": floor_ms if floor else None, "floor_relays": RELAYS if floor else 0,
+        "floor_run": floor,
         "ratio_p99_end_to_end_over_floor": None if ratio is None else round(ratio, 2),
         "cpu_percent_of_one_core": {name: round(100 * s / elapsed_s, 1) for name, s in sorted(cpu.items())},
         "per_cell": per_cell,

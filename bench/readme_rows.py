@@ -110,8 +110,17 @@ def _fast(case: dict) -> str:
     cpu = sum(case["cpu_percent_of_one_core"].values())
     return (f"{case['mode']}: {_sent(cell)}, "
             f"{verdict['frames_without_command']} of those without a command, {verdict['stage_drops']} stage drops "
-            f"({', '.join(f'{k} {v}' for k, v in cell['drops'].items() if v) or 'none'}), p99 {verdict['p99_ms']:.0f} ms; "
-            f"all processes {cpu:.0f}% of one core")
+            f"({', '.join(f'{k} {v}' for k, v in cell['drops'].items() if v) or 'none'}), p99 {verdict['p99_ms']:.0f} ms"
+            f"{_floor_of(case)}; all processes {cpu:.0f}% of one core")
+
+
+def _floor_of(case: dict) -> str:
+    """The floor a fast case was measured with, and where it ran (results before
+    ``floor_run`` was recorded ran it beside the cell)."""
+    if not case.get("floor_ms"):
+        return ""
+    where = "alone just before the cell" if case.get("floor_run") == "apart" else "beside it"
+    return f", the 4-relay floor {where} {_ms(case['floor_ms'])}"
 
 
 def pipeline_fast() -> str:
@@ -119,8 +128,7 @@ def pipeline_fast() -> str:
     rate = cases[0]["rate_hz"] if cases else 1000
     return (f"| the same at {rate:g} Hz for {cases[0]['duration_s']:g} s (target: no frame lost, p99 ≤ 1 frame) | "
             f"{'; '.join(_fast(c) for c in cases)}; load average {_loads(*(c['load_average_during'] for c in cases))}"
-            f"{_steal(cases)}; "
-            f"CPU-bound, see docs/latency.md | `bench/bench_pipeline.py` |")
+            f"{_steal(cases)}; see docs/latency.md | `bench/bench_pipeline.py` |")
 
 
 def pipeline_chain() -> str:
