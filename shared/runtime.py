@@ -97,13 +97,21 @@ class Ticker:
         """Schedule the next tick; True when the schedule re-anchored (ticks skipped)."""
         self.ticks += 1
         self.next_s += self.period_s
-        overdue_s = time.monotonic() - self.next_s
-        if overdue_s > self.catch_up_s:
-            self.next_s += overdue_s
+        now_s = time.monotonic()
+        if now_s - self.next_s > self.catch_up_s:
+            self.next_s = now_s
             self.behind = False
             return True
-        self.behind = overdue_s > self.period_s
+        self.behind = now_s - self.next_s > self.period_s
         return False
+
+    def advance_counted(self, counters: Counters) -> None:
+        """:meth:`advance`, counted in a service's ``counters``: ``overruns`` when ticks were
+        skipped, ``late_ticks`` when the next one runs at once to catch up."""
+        if self.advance():
+            counters.add("overruns")
+        elif self.behind:
+            counters.add("late_ticks")
 
 
 @dataclass(frozen=True)

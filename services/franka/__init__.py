@@ -150,8 +150,7 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
                         node.counters.set(f"{side}_{name}", value)
                     node.counters.set(f"{side}_overruns", arms[side].overruns)
                     node.counters.set(f"{side}_hand_failed", hands[side].failed_orders)
-                if ticker.advance():
-                    node.counters.add("overruns")
+                ticker.advance_counted(node.counters)
         finally:
             stop.set()
             deadline_s = time.monotonic() + _SHUTDOWN_S

@@ -88,10 +88,7 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
                             feed.on_state(state)
                 if not feed.on_robot_clock:
                     feed.emit(time.monotonic())
-                    if ticker.advance():
-                        node.counters.add("overruns")
-                    elif ticker.behind:
-                        node.counters.add("late_ticks")
+                    ticker.advance_counted(node.counters)
         finally:
             feed.close()
     return 0

@@ -173,10 +173,7 @@ def run(tree: dict[str, Any], args: argparse.Namespace) -> int:
                 LOG.info("handover %d %s after %.1f s", report.index, report.outcome, report.duration_s)
                 index += 1
                 monitor = start(index)
-            if ticker.advance():
-                node.counters.add("overruns")
-            elif ticker.behind:
-                node.counters.add("late_ticks")
+            ticker.advance_counted(node.counters)
             if tick % ticks_per_second == 0:  # simulated over wall-clock time, in thousandths
                 node.counters.set("real_time_permille", round(1000 * ticker.real_time_factor))
     if feed is not None:

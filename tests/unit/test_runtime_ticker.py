@@ -6,6 +6,7 @@ from __future__ import annotations
 import pytest
 
 from shared import runtime
+from shared.bus import Counters
 from shared.runtime import Ticker
 
 
@@ -79,3 +80,15 @@ def test_catching_up_does_not_hide_a_loop_that_is_too_slow(clock):
     ticker = Ticker(0.01, catch_up_s=0.05)
     assert _run(ticker, clock, 100, work_s=0.025) > 0
     assert ticker.real_time_factor == pytest.approx(0.4, abs=0.02)
+
+
+def test_a_service_counts_the_ticks_it_ran_late_apart_from_those_it_skipped(clock):
+    counters = Counters()
+    ticker = Ticker(0.001, catch_up_s=0.02)
+    for tick in range(100):
+        clock.now_s += 0.0004 + {10: 0.008, 50: 0.05}.get(tick, 0.0)  # caught up, then too far behind
+        ticker.advance_counted(counters)
+        clock.now_s = max(clock.now_s, ticker.next_s)
+    counts = counters.snapshot()
+    assert counts["overruns"] == 1
+    assert 10 <= counts["late_ticks"] <= 13  # the ticks after the 8 ms hold-up, none after the 50 ms one
