@@ -110,8 +110,15 @@ def _fast(case: dict) -> str:
     cpu = sum(case["cpu_percent_of_one_core"].values())
     return (f"{case['mode']}: {_sent(cell)}, "
             f"{verdict['frames_without_command']} of those without a command, {verdict['stage_drops']} stage drops "
-            f"({', '.join(f'{k} {v}' for k, v in cell['drops'].items() if v) or 'none'}), p99 {verdict['p99_ms']:.0f} ms"
-            f"{_floor_of(case)}; all processes {cpu:.0f}% of one core")
+            f"({', '.join(f'{k} {v}' for k, v in cell['drops'].items() if v) or 'none'})"
+            f"{_caught_up(cell)}, p99 {verdict['p99_ms']:.0f} ms{_floor_of(case)}; all processes {cpu:.0f}% of one core")
+
+
+def _caught_up(cell: dict) -> str:
+    """Ticks a source ran late to catch up with the clock (nothing lost; results before
+    ``late_ticks`` was counted have none)."""
+    late = cell.get("late_ticks")
+    return f", {late} ticks run late to catch up" if late else ""
 
 
 def _floor_of(case: dict) -> str:
