@@ -7,7 +7,8 @@ import pytest
 
 from shared import runtime
 from shared.bus import Counters
-from shared.runtime import Ticker
+from shared.errors import ConfigError
+from shared.runtime import ControlConfig, Ticker
 
 
 class FakeClock:
@@ -92,3 +93,9 @@ def test_a_service_counts_the_ticks_it_ran_late_apart_from_those_it_skipped(cloc
     counts = counters.snapshot()
     assert counts["overruns"] == 1
     assert 10 <= counts["late_ticks"] <= 13  # the ticks after the 8 ms hold-up, none after the 50 ms one
+
+
+@pytest.mark.parametrize("catch_up_s", [-0.01, 1.5, float("nan")])
+def test_a_catch_up_outside_zero_to_one_second_is_refused_and_named(catch_up_s):
+    with pytest.raises(ConfigError, match="control.catch_up_s"):
+        ControlConfig(catch_up_s=catch_up_s)
