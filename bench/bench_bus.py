@@ -23,7 +23,11 @@ the moment the callback (zenoh) or the service loop (node) has it. Everything el
 project's bus configuration (``config/handover.yaml``: inbox, stale age, Zenoh's threads).
 Beside them, in peer mode, the zenoh and node receivers once more on Zenoh's default six
 threads (``ZENOH_RUNTIME`` in the receiver's environment) instead of ``bus.zenoh_runtime``:
-what the choice of threads costs per message.
+what the choice of threads costs per message. And the zenoh receiver once more with the
+source's payloads in shared memory (``SharedMemoryPut``: Zenoh hands a payload over in
+shared memory only when the publisher allocated it from a shared-memory provider; its
+transport has shared memory on by default): the receiver counts how many arrived that way,
+and every run records the source's CPU per ``put`` on its own thread.
 Writes bench/results/bus.json. Usage: python bench/bench_bus.py [--rate 240] [--seconds 8] [--repeat 3]
 """
 
@@ -41,11 +45,12 @@ from pathlib import Path
 
 import msgpack
 import numpy as np
+import zenoh
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from shared.bus import BusConfig, Node, open_client_session  # noqa: E402
+from shared.bus import BusConfig, Node, Publisher, open_client_session  # noqa: E402
 from shared.bus.watchdog import InputWatchdog, SafetyConfig  # noqa: E402
 from shared.config import load_config  # noqa: E402
 from shared.contract import ReceiverHands, topic_key  # noqa: E402
@@ -58,6 +63,7 @@ ZENOH_DEFAULT_THREADS = "(rx: (worker_threads: 2))"
 """A ``ZENOH_RUNTIME`` that keeps Zenoh's own thread layout (what ``zenoh-default`` leaves
 alone); set in the environment it takes precedence over ``bus.zenoh_runtime``."""
 COMPARED_VARIANTS = ("zenoh", "node")
+SHARED_MEMORY_BYTES = 1 << 20  # the source's provider: a few thousand messages in flight
 CELL = "busbench"
 WARMUP_MESSAGES = 100  # the receiver's window opens after these (sessions and routes settled)
 
@@ -69,11 +75,32 @@ def bus_config(endpoint: str, mode: str) -> BusConfig:
     return BusConfig.from_tree(tree)
 
 
+class SharedMemoryPut:
+    """A Zenoh publisher whose ``put`` copies each payload into a buffer of a shared-memory
+    provider first: how a publisher asks Zenoh to hand the payload over in shared memory
+    (the only way it does). Stands in for the ``zenoh.Publisher`` a ``Publisher`` wraps."""
+
+    def __init__(self, publisher: zenoh.Publisher) -> None:
+        self._publisher = publisher
+        self._provider = zenoh.shm.ShmProvider.default_backend(SHARED_MEMORY_BYTES)
+        # wait for a buffer the receivers have let go of, collecting freed ones, rather than fail
+        self._policy = zenoh.shm.BlockOn(zenoh.shm.GarbageCollect())
+
+    def put(self, payload: bytes) -> None:
+        buffer = self._provider.alloc(len(payload), policy=self._policy)
+        buffer[0:len(payload)] = payload
+        self._publisher.put(zenoh.ZBytes(buffer))
+
+    def undeclare(self) -> None:
+        self._publisher.undeclare()
+
+
 def receive(variant: str, mode: str, endpoint: str, seconds: float) -> dict[str, float]:
-    """Receiver process: take messages for ``seconds`` after the warm-up; CPU and latency."""
+    """Receiver process: take messages for ``seconds`` after the warm-up; CPU and latency
+    (and for the zenoh variant, how many came in shared memory)."""
     config = bus_config(endpoint, mode)
     latencies: list[float] = []
-    window = {"count": 0}
+    window = {"count": 0, "shared_memory": 0}
     done = threading.Event()
 
     def took(stamp: float) -> None:
@@ -86,10 +113,16 @@ def receive(variant: str, mode: str, endpoint: str, seconds: float) -> dict[str,
                 window.update(cpu1=time.process_time(), wall1=time.monotonic())
                 done.set()
 
+    def took_sample(sample: zenoh.Sample) -> None:
+        if done.is_set():
+            return
+        if window["count"] >= WARMUP_MESSAGES and sample.payload.as_shm() is not None:
+            window["shared_memory"] += 1
+        took(msgpack.unpackb(sample.payload.to_bytes())["stamp"])
+
     if variant == "zenoh":
         session = open_client_session(config)
-        subscriber = session.declare_subscriber(
-            topic_key(CELL, ReceiverHands), lambda sample: None if done.is_set() else took(msgpack.unpackb(sample.payload.to_bytes())["stamp"]))
+        subscriber = session.declare_subscriber(topic_key(CELL, ReceiverHands), took_sample)
         print("ready", flush=True)
         done.wait()
         subscriber.undeclare()
@@ -107,6 +140,7 @@ def receive(variant: str, mode: str, endpoint: str, seconds: float) -> dict[str,
     measured = window["count"] - WARMUP_MESSAGES
     lat_ms = np.asarray(latencies) * 1e3
     return {"messages": measured,
+            **({"in_shared_memory": window["shared_memory"]} if variant == "zenoh" else {}),
             "cpu_us_per_message": round(1e6 * (window["cpu1"] - window["cpu0"]) / measured, 1),
             "cpu_percent": round(100 * (window["cpu1"] - window["cpu0"]) / (window["wall1"] - window["wall0"]), 1),
             "latency_ms": {"p50": round(float(np.percentile(lat_ms, 50)), 3),
@@ -114,9 +148,10 @@ def receive(variant: str, mode: str, endpoint: str, seconds: float) -> dict[str,
 
 
 def one_run(variant: str, mode: str, endpoint: str, rate_hz: float, seconds: float,
-            zenoh_runtime: str | None = None) -> dict[str, float]:
+            zenoh_runtime: str | None = None, shared_memory: bool = False) -> dict[str, float]:
     """Start a receiver (with ``zenoh_runtime`` as its ``ZENOH_RUNTIME``, else on
-    ``bus.zenoh_runtime``), feed it until it reports, return its report."""
+    ``bus.zenoh_runtime``), feed it until it reports (``shared_memory``: the payloads in
+    shared memory), return its report with the source's CPU per put."""
     env = dict(os.environ) if zenoh_runtime is None else {**os.environ, "ZENOH_RUNTIME": zenoh_runtime}
     receiver = subprocess.Popen(
         [sys.executable, __file__, "--role", variant, "--mode", mode, "--endpoint", endpoint, "--seconds", str(seconds)],
@@ -125,14 +160,19 @@ def one_run(variant: str, mode: str, endpoint: str, rate_hz: float, seconds: flo
     if receiver.stdout.readline().strip() != "ready":
         raise RuntimeError(f"{variant} receiver did not start (exit {receiver.wait()})")
     with Node("source", bus_config(endpoint, mode)) as source:
-        publisher = source.publisher(ReceiverHands)
+        key = topic_key(CELL, ReceiverHands)
+        publisher = source.publisher(ReceiverHands) if not shared_memory else Publisher(
+            SharedMemoryPut(source.session.declare_publisher(key)), None)
         time.sleep(0.5)  # the receiver's subscription reaches the router
         period_s, next_s = 1.0 / rate_hz, time.monotonic()
+        put_cpu_s, puts = 0.0, 0
         while receiver.poll() is None:
+            started_s = time.thread_time()
             publisher.put(ReceiverHands(left=[0.9, -0.15, 1.0], right=[0.9, 0.15, 1.0]))
+            put_cpu_s, puts = put_cpu_s + time.thread_time() - started_s, puts + 1
             next_s += period_s
             time.sleep(max(0.0, next_s - time.monotonic()))
-    report = json.loads(receiver.stdout.read())
+    report = {**json.loads(receiver.stdout.read()), "source_put_cpu_us": round(1e6 * put_cpu_s / puts, 1)}
     if receiver.returncode != 0:
         raise RuntimeError(f"{variant} receiver failed (exit {receiver.returncode})")
     return report
@@ -140,6 +180,7 @@ def one_run(variant: str, mode: str, endpoint: str, rate_hz: float, seconds: flo
 
 def _median(rows: list[dict]) -> dict[str, float]:
     return {"cpu_us_per_message": float(np.median([r["cpu_us_per_message"] for r in rows])),
+            "source_put_cpu_us": float(np.median([r["source_put_cpu_us"] for r in rows])),
             "latency_p50_ms": float(np.median([r["latency_ms"]["p50"] for r in rows])),
             "latency_p99_ms": float(np.median([r["latency_ms"]["p99"] for r in rows]))}
 
@@ -160,6 +201,7 @@ def main() -> None:
     cases = [(mode, variant) for mode in MODES for variant in VARIANTS]
     runs: dict[str, dict[str, list[dict]]] = {mode: {variant: [] for variant in VARIANTS} for mode in MODES}
     on_default_threads: dict[str, list[dict]] = {variant: [] for variant in COMPARED_VARIANTS}  # peer mode
+    in_shared_memory: list[dict] = []  # peer mode, the zenoh receiver
     with tempfile.TemporaryDirectory() as tmp:
         cell = LocalCell(log_dir=Path(tmp), cell=CELL)
         cell.start_router()
@@ -172,10 +214,16 @@ def main() -> None:
                         on_default_threads[variant].append(one_run(variant, mode, cell.endpoint, args.rate, args.seconds,
                                                                    zenoh_runtime=ZENOH_DEFAULT_THREADS))
                         print(mode, variant, "zenoh-default threads", on_default_threads[variant][-1], flush=True)
+                    if mode == "peer" and variant == "zenoh":
+                        in_shared_memory.append(one_run(variant, mode, cell.endpoint, args.rate, args.seconds,
+                                                        shared_memory=True))
+                        print(mode, variant, "shared memory", in_shared_memory[-1], flush=True)
         finally:
             cell.stop()
     medians = {mode: {variant: _median(rows) for variant, rows in by_variant.items()} for mode, by_variant in runs.items()}
     default_threads = {variant: _median(rows) for variant, rows in on_default_threads.items()}
+    shared_memory = _median(in_shared_memory)
+    plain = medians["peer"]["zenoh"]
     results = {
         "rate_hz": args.rate, "seconds": args.seconds, "repeat": args.repeat, "modes": MODES,
         "default_mode_config": load_config()["bus"]["zenoh_config"],
@@ -192,6 +240,12 @@ def main() -> None:
                                           "ratio_cpu_configured_over_default": {
                                               v: round(medians["peer"][v]["cpu_us_per_message"] / m["cpu_us_per_message"], 2)
                                               for v, m in default_threads.items()}},
+        "peer_zenoh_in_shared_memory": {
+            "runs": in_shared_memory, "median": shared_memory,
+            "ratio_receiver_cpu_shared_memory_over_socket": round(
+                shared_memory["cpu_us_per_message"] / plain["cpu_us_per_message"], 2),
+            "ratio_source_put_cpu_shared_memory_over_socket": round(
+                shared_memory["source_put_cpu_us"] / plain["source_put_cpu_us"], 2)},
     }
     write_results("bus", results)
     print(json.dumps(results, indent=2))

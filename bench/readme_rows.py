@@ -326,6 +326,15 @@ def bus() -> str:
                 f"{threads['median']['zenoh']['cpu_us_per_message']:.0f} µs (ratio {data['zenoh_runtime']} / default: "
                 f"{threads['ratio_cpu_configured_over_default']['node']:.2f}, "
                 f"{threads['ratio_cpu_configured_over_default']['zenoh']:.2f})")
+    shared = data.get("peer_zenoh_in_shared_memory")
+    if shared is not None:
+        runs, median = shared["runs"], shared["median"]
+        compared += (f"; payloads in shared memory (peer, plain callback; {sum(r['in_shared_memory'] for r in runs)} "
+                     f"of {sum(r['messages'] for r in runs)} arrived so): receiver {median['cpu_us_per_message']:.0f} µs "
+                     f"(ratio to the socket {shared['ratio_receiver_cpu_shared_memory_over_socket']:.2f}), the "
+                     f"source's put {median['source_put_cpu_us']:.0f} µs (ratio "
+                     f"{shared['ratio_source_put_cpu_shared_memory_over_socket']:.2f}), stamp to callback "
+                     f"{median['latency_p50_ms']:.2f} / {median['latency_p99_ms']:.2f} ms")
     return (f"| receiving one message, {data['rate_hz']:g} Hz through a loopback router, CPU per message (median of "
             f"{data['repeat']} runs each) | {'; '.join(mode(name) for name in data['median'])}{compared}; load average "
             f"{_loads(data['load_average']['before'][:1], data['load_average']['after'][:1])} | `bench/bench_bus.py` |")
