@@ -11,7 +11,7 @@ rate. Held as a step, each command would make the arm lurch and wait; so the tar
 the newest command *extrapolated* along the stream: by its velocity (the difference of
 the last two commands over their slots), and by its acceleration when the last three came
 one slot apart, with that velocity and acceleration as the target's, for at most
-``EXTRAPOLATION_PERIODS`` command periods. A ramp is then followed without lag and a
+``EXTRAPOLATION_PERIODS`` command periods (and no less than ``EXTRAPOLATION_MIN_S``). A ramp is then followed without lag and a
 curved stream within a fraction of a milliradian. When commands stop the extrapolation
 stops too: the target becomes the last command at rest, and the arm comes to rest there
 within its limits (it never keeps going on a stale velocity). A late, missing or jumping
@@ -57,6 +57,15 @@ one period; 2.5 bridge one late or missing command (and arrival jitter) without 
 the arm's motion, which halves how far a stream with late commands strays from its path
 (1.5 periods: 20.7 mrad worst case, 2.5: 6.7 mrad, 50 Hz commands, a fifth of them late);
 two in a row and the arm slows (to ~0.8 of the stream's speed) and catches up."""
+
+EXTRAPOLATION_MIN_S = 0.02
+"""The extrapolation runs at least this long, whatever the command rate: how late a command
+comes is the scheduler's and the network's doing, in milliseconds at any rate. At 1 kHz 2.5
+periods are 2.5 ms, and a cell on two cores delivered its commands in bursts with gaps of 3
+to 20 ms (2-11 % of the time the extrapolation had run out and the arm braked toward a
+command the stream had already passed, then sped up to catch it). 20 ms leaves 50 and 120 Hz
+as they were (2.5 periods are 50 and 20.8 ms there); the real arms' driver carries its stream
+for 30 ms at any rate (``shared.franka.limiter.LimiterConfig.extrapolate_s``)."""
 
 ON_TARGET = 1e-9
 """Relative position (rad), velocity (rad/s) and acceleration (rad/s²) below this are
@@ -112,7 +121,7 @@ class JointGenerator:
         self._upper = np.tile(limits.upper_rad, arms)
         self._max_velocity = np.tile(limits.velocity_rad_s, arms)
         self._cycle_s, self._period_s = cycle_s, command_period_s
-        self._horizon_s = EXTRAPOLATION_PERIODS * command_period_s
+        self._horizon_s = max(EXTRAPOLATION_PERIODS * command_period_s, EXTRAPOLATION_MIN_S)
         self._ruckig = Ruckig(q0.size, cycle_s)
         self._input = InputParameter(q0.size)
         self._max_acceleration = np.tile(limits.acceleration_rad_s2, arms)

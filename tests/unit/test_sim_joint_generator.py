@@ -137,6 +137,19 @@ def test_a_late_or_missing_command_is_neither_a_stop_nor_a_burst(period_s: float
     assert np.max(speed) < 1.25 * 0.4  # and catches up without a rush
 
 
+def test_at_1_khz_commands_in_bursts_are_still_one_stream() -> None:
+    """At 1 kHz a loaded cell's jitter is several periods: commands held back and arriving
+    six at a time (the newest on time) are followed as if they came one by one, because the
+    extrapolation bridges the gaps (``EXTRAPOLATION_MIN_S``; 2.5 periods are 2.5 ms there)."""
+    period_s = 0.001
+    commands, direction = _ramp(0.4, period_s=period_s, until_s=1.0, late=lambda k: k % 6 != 0)
+    positions = _run(commands, 1000, period_s=period_s)
+    _assert_within_limits(positions)
+    ramp = Q0 + np.outer(np.arange(1001) * CYCLE_S, direction * 0.4)
+    settled = slice(300, 1001)
+    assert np.max(np.abs(positions[settled] - ramp[settled])) < 1e-6
+
+
 def _curve(t_s: np.ndarray) -> np.ndarray:
     """A smooth 14-joint path from Q0: sinusoids up to 0.8 rad/s and 4.6 rad/s²."""
     rng = np.random.default_rng(0)
