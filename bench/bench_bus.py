@@ -160,9 +160,8 @@ def one_run(variant: str, mode: str, endpoint: str, rate_hz: float, seconds: flo
     if receiver.stdout.readline().strip() != "ready":
         raise RuntimeError(f"{variant} receiver did not start (exit {receiver.wait()})")
     with Node("source", bus_config(endpoint, mode)) as source:
-        key = topic_key(CELL, ReceiverHands)
         publisher = source.publisher(ReceiverHands) if not shared_memory else Publisher(
-            SharedMemoryPut(source.session.declare_publisher(key)), None)
+            SharedMemoryPut(source.session.declare_publisher(topic_key(CELL, ReceiverHands))), None)
         time.sleep(0.5)  # the receiver's subscription reaches the router
         period_s, next_s = 1.0 / rate_hz, time.monotonic()
         put_cpu_s, puts = 0.0, 0

@@ -11,12 +11,13 @@ rate. Held as a step, each command would make the arm lurch and wait; so the tar
 the newest command *extrapolated* along the stream: by its velocity (the difference of
 the last two commands over their slots), and by its acceleration when the last three came
 one slot apart, with that velocity and acceleration as the target's, for at most
-``EXTRAPOLATION_PERIODS`` command periods (and no less than ``EXTRAPOLATION_MIN_S``). A ramp is then followed without lag and a
-curved stream within a fraction of a milliradian. When commands stop the extrapolation
-stops too: the target becomes the last command at rest, and the arm comes to rest there
-within its limits (it never keeps going on a stale velocity). A late, missing or jumping
-command only moves the target; the generator turns any target into a trajectory within
-the limits, so no input becomes a jump or a burst of speed.
+``EXTRAPOLATION_PERIODS`` command periods (and no less than ``EXTRAPOLATION_MIN_S``). A
+ramp is then followed without lag and a curved stream within a fraction of a milliradian.
+When commands stop the extrapolation stops too: the target becomes the last command at
+rest, and the arm comes to rest there within its limits (it never keeps going on a stale
+velocity). A late, missing or jumping command only moves the target; the generator turns
+any target into a trajectory within the limits, so no input becomes a jump or a burst of
+speed.
 
 How it follows a moving target. Ruckig plans to a target *state*; replanning every cycle
 to a point that moves on makes it chase the target and arrive only asymptotically (3 mrad
