@@ -68,6 +68,13 @@ command the stream had already passed, then sped up to catch it). 20 ms leaves 5
 as they were (2.5 periods are 50 and 20.8 ms there); the real arms' driver carries its stream
 for 30 ms at any rate (``shared.franka.limiter.LimiterConfig.extrapolate_s``)."""
 
+
+def extrapolation_horizon_s(command_period_s: float) -> float:
+    """How long past its slot the newest command is carried along the stream at this
+    command period: ``EXTRAPOLATION_PERIODS`` periods, at least ``EXTRAPOLATION_MIN_S``."""
+    return max(EXTRAPOLATION_PERIODS * command_period_s, EXTRAPOLATION_MIN_S)
+
+
 ON_TARGET = 1e-9
 """Relative position (rad), velocity (rad/s) and acceleration (rad/s²) below this are
 rounding, not motion, and count as zero: Ruckig can fail to synchronise on 1e-14 offsets,
@@ -122,7 +129,7 @@ class JointGenerator:
         self._upper = np.tile(limits.upper_rad, arms)
         self._max_velocity = np.tile(limits.velocity_rad_s, arms)
         self._cycle_s, self._period_s = cycle_s, command_period_s
-        self._horizon_s = max(EXTRAPOLATION_PERIODS * command_period_s, EXTRAPOLATION_MIN_S)
+        self._horizon_s = extrapolation_horizon_s(command_period_s)
         self._ruckig = Ruckig(q0.size, cycle_s)
         self._input = InputParameter(q0.size)
         self._max_acceleration = np.tile(limits.acceleration_rad_s2, arms)

@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 from shared.errors import ConfigError
 from shared.robot import MountConfig, arm_joint_limits, bimanual_urdf
 from shared.robot.franka_limits import PANDA, FrankaLimits, for_model
-from shared.sim.joint_generator import EXTRAPOLATION_PERIODS, JointGenerator
+from shared.sim.joint_generator import JointGenerator, extrapolation_horizon_s
 
 CYCLE_S = 0.001
 PERIOD_S = 0.02  # 50 Hz commands (control.rate_hz today); 120 Hz below where it matters
@@ -75,6 +75,11 @@ def _ramp(velocity_rad_s: float, *, period_s: float = PERIOD_S, until_s: float =
     return (lambda cycle: per_cycle.get(cycle, [])), direction
 
 
+def _ramp_path(direction: np.ndarray, velocity_rad_s: float, cycles: int = 1000) -> np.ndarray:
+    """Where a ramp of ``velocity_rad_s`` along ``direction`` is at each cycle (cycles + 1, 14)."""
+    return Q0 + np.outer(np.arange(cycles + 1) * CYCLE_S, direction * velocity_rad_s)
+
+
 def test_panda_limits_are_franka_s_and_agree_with_the_urdf() -> None:
     assert for_model("Panda") is PANDA
     assert PANDA.velocity_rad_s == (2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61)
@@ -109,7 +114,7 @@ def test_a_ramp_is_followed_without_lag(period_s: float) -> None:
     commands, direction = _ramp(0.4, period_s=period_s, until_s=1.0)
     positions = _run(commands, 1000, period_s=period_s)
     _assert_within_limits(positions)
-    ramp = Q0 + np.outer(np.arange(1001) * CYCLE_S, direction * 0.4)
+    ramp = _ramp_path(direction, 0.4)
     settled = slice(300, 1001)  # after the start from rest
     assert np.max(np.abs(positions[settled] - ramp[settled])) < 1e-6
 
@@ -130,7 +135,7 @@ def test_a_late_or_missing_command_is_neither_a_stop_nor_a_burst(period_s: float
     _assert_within_limits(positions)
     settled = slice(300, 950)
     if fault in ("late", "missing"):  # one command: the extrapolation bridges it, the ramp goes on unchanged
-        ramp = Q0 + np.outer(np.arange(1001) * CYCLE_S, direction * 0.4)
+        ramp = _ramp_path(direction, 0.4)
         assert np.max(np.abs(positions[settled] - ramp[settled])) < 1e-6
     speed = np.diff(positions[settled, MOVING], axis=0) / CYCLE_S
     assert np.min(speed) > 0.75 * 0.4  # slows while two commands are overdue, never stops
@@ -145,7 +150,7 @@ def test_at_1_khz_commands_in_bursts_are_still_one_stream() -> None:
     commands, direction = _ramp(0.4, period_s=period_s, until_s=1.0, late=lambda k: k % 6 != 0)
     positions = _run(commands, 1000, period_s=period_s)
     _assert_within_limits(positions)
-    ramp = Q0 + np.outer(np.arange(1001) * CYCLE_S, direction * 0.4)
+    ramp = _ramp_path(direction, 0.4)
     settled = slice(300, 1001)
     assert np.max(np.abs(positions[settled] - ramp[settled])) < 1e-6
 
@@ -187,7 +192,7 @@ def test_when_commands_stop_the_arm_comes_to_rest_at_the_last_one() -> None:
     # it ran on no further than the extrapolation plus a jerk-limited stop, all joints
     # together (at the rate the slowest of them allows), so the stop is on the stream's line
     a, j = np.min(LIMITS["acceleration"][MOVING]), np.min(LIMITS["jerk"][MOVING])
-    reach = speed * EXTRAPOLATION_PERIODS * PERIOD_S + speed**2 / (2 * a) + speed * a / (2 * j)
+    reach = speed * extrapolation_horizon_s(PERIOD_S) + speed**2 / (2 * a) + speed * a / (2 * j)
     overshoot = np.max(positions[:, MOVING] - last[MOVING], axis=0)
     assert np.all(overshoot <= reach)
     assert np.ptp(overshoot) < 1e-6
